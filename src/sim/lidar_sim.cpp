@@ -65,7 +65,7 @@ LidarSim::LidarSim(std::shared_ptr<const OccupancyGrid> grid, const LidarSimOpti
 
 void LidarSim::TrueRanges(const Pose2& laser_pose_in_map, std::vector<float>* ranges) const {
   ranges->resize(options_.beams);
-  Eigen::Matrix3Xf pose(3, 1);
+  Eigen::Matrix<float, 3, 1> pose;  // fixed size: no allocation per scan
   pose << static_cast<float>(laser_pose_in_map.x), static_cast<float>(laser_pose_in_map.y),
       static_cast<float>(laser_pose_in_map.theta);
   Eigen::Map<Eigen::MatrixXf> out(ranges->data(), options_.beams, 1);

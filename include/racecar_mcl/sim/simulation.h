@@ -1,0 +1,132 @@
+// The simulated racecar world without ROS: a map, the bicycle car driven along a route (pure
+// pursuit) or by commands, wheel odometry under a noise condition and the lidar, advanced in
+// fixed integer ticks so that a run is a pure function of its options and seed.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "racecar_mcl/core/occupancy_grid.h"
+#include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/core/random.h"
+#include "racecar_mcl/sim/lidar_sim.h"
+#include "racecar_mcl/sim/odometry_noise.h"
+#include "racecar_mcl/sim/pure_pursuit.h"
+#include "racecar_mcl/sim/vehicle.h"
+
+namespace racecar_mcl {
+namespace sim {
+
+struct SimulationOptions {
+  int step_rate = 200;  ///< [Hz] integration ticks; a multiple of scan_rate and odom_rate
+  int scan_rate = 40;   ///< [Hz] lidar scans (UST-10LX: 40 Hz)
+  int odom_rate = 50;   ///< [Hz] odometry messages (VESC driver: 50 Hz)
+  double speed = 2.0;   ///< [m/s] cruise speed on the route, in (0, vehicle.max_speed]
+  /// [m/s^2] > 0: on the route the speed is lowered in turns so that v^2 |curvature| stays below
+  /// this (a driver's caution; the kinematic model itself never slips).
+  double max_lateral_accel = 4.0;
+  double cmd_timeout = 0.5;            ///< [s] > 0 of sim time: an older command stops the car
+  Pose2 laser_mount{0.265, 0.0, 0.0};  ///< laser in base_link [m, rad]
+  uint64_t seed = 1;                   ///< same seed and options, same run
+  Vehicle::Options vehicle;
+  PurePursuit::Options pursuit;
+  OdometryNoiseOptions odometry;
+  LidarSimOptions lidar;
+  /// Throws std::invalid_argument naming the bad option (the components' own checks included).
+  void Validate() const;
+};
+
+/// How the car is driven at the moment.
+enum class DriveMode { kRoute, kCommand, kIdle };
+
+/// Steering angle [rad] of a bicycle with `wheelbase` [m] that turns at `yaw_rate` [rad/s] at
+/// `speed` [m/s] (what geometry_msgs/Twist on /cmd_vel asks for): atan(wheelbase * yaw_rate /
+/// speed). Returns `fallback` when |speed| < 1e-3 m/s (a car cannot turn on the spot).
+double SteeringForYawRate(double speed, double yaw_rate, double wheelbase, double fallback);
+
+/// Time is tick / step_rate seconds since the start. At every tick (tick 0 included) the
+/// outputs due at that tick are ready after construction / Step(): odometry when
+/// tick % (step_rate / odom_rate) == 0, a scan when tick % (step_rate / scan_rate) == 0.
+/// Frames: the map frame of the grid; odom starts at the car's start pose (odom -> base_link is
+/// the identity at tick 0); base_link is the rear axle; the laser sits at laser_mount in it.
+/// Collisions: a step that would put base_link in a cell that is not free is undone and the car
+/// stops (counted in collisions()).
+class Simulation {
+ public:
+  /// `route`: waypoints for pure pursuit (>= 2), or empty to stand still until Command().
+  /// `start`: base_link in the map; default: the first waypoint, heading to the second (the
+  /// grid's origin with heading 0 without a route). Throws std::invalid_argument for bad
+  /// options, a null grid, a bad route or a start pose that is not in a free cell.
+  Simulation(std::shared_ptr<const OccupancyGrid> grid, std::vector<Waypoint> route,
+             const SimulationOptions& options, std::optional<Pose2> start = std::nullopt);
+
+  /// From now on drive at `speed` [m/s] with front-wheel angle `steering` [rad, ccw]
+  /// (clamped to the limits); after cmd_timeout s without a new command the car stops.
+  /// Non-finite values are ignored and return false.
+  bool Command(double speed, double steering);
+
+  /// Advances one tick (1 / step_rate s) and prepares the outputs due at the new tick.
+  void Step();
+
+  int64_t tick() const { return tick_; }
+  /// [s] since the start.
+  double time() const { return static_cast<double>(tick_) / options_.step_rate; }
+  bool odom_due() const { return tick_ % odom_every_ == 0; }
+  bool scan_due() const { return tick_ % scan_every_ == 0; }
+
+  /// base_link in the map frame [m, rad] (ground truth).
+  const Pose2& truth() const { return vehicle_->pose(); }
+  /// Signed true speed [m/s] and yaw rate [rad/s] of base_link.
+  double true_speed() const { return vehicle_->speed(); }
+  double true_yaw_rate() const;
+  /// base_link in the odom frame as the wheel odometry reports it [m, rad] (updated at odometry
+  /// ticks only), and the odometry's twist over the last odometry period [m/s, rad/s].
+  const Pose2& odom_pose() const { return odometry_.pose(); }
+  double odom_speed() const { return odom_speed_; }
+  double odom_yaw_rate() const { return odom_yaw_rate_; }
+  /// The last scan [m] (REP 117: +inf no return, -inf too close), made at the last scan tick.
+  const std::vector<float>& scan() const { return scan_; }
+  /// The laser in the map frame [m, rad] now.
+  Pose2 laser_pose() const { return Compose(truth(), options_.laser_mount); }
+  /// The start pose of base_link in the map = the true odom frame in the map [m, rad].
+  const Pose2& start() const { return start_; }
+
+  DriveMode mode() const { return mode_; }
+  int64_t collisions() const { return collisions_; }
+  const PurePursuit* pursuit() const { return pursuit_.get(); }
+  const LidarSim& lidar() const { return lidar_; }
+  const SimulationOptions& options() const { return options_; }
+  const OccupancyGrid& grid() const { return *grid_; }
+
+ private:
+  bool FreeAt(const Pose2& p) const;
+  void PrepareOutputs();
+
+  const SimulationOptions options_;
+  std::shared_ptr<const OccupancyGrid> grid_;
+  std::unique_ptr<PurePursuit> pursuit_;
+  Pose2 start_;
+  std::unique_ptr<Vehicle> vehicle_;
+  OdometryNoise odometry_;
+  LidarSim lidar_;
+  Rng odom_rng_;
+  Rng lidar_rng_;
+  int odom_every_ = 1;
+  int scan_every_ = 1;
+  int64_t tick_ = 0;
+  DriveMode mode_ = DriveMode::kIdle;
+  double cmd_speed_ = 0.0;
+  double cmd_steering_ = 0.0;
+  double cmd_time_ = 0.0;
+  Pose2 pending_increment_;  // true motion since the last odometry tick (base_link frame)
+  double odom_speed_ = 0.0;
+  double odom_yaw_rate_ = 0.0;
+  double last_step_rotation_ = 0.0;
+  std::vector<float> scan_;
+  int64_t collisions_ = 0;
+};
+
+}  // namespace sim
+}  // namespace racecar_mcl

@@ -1,0 +1,159 @@
+#include "racecar_mcl/sim/simulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace racecar_mcl {
+namespace sim {
+namespace {
+
+// Random-stream ids of the simulator's generators (see Rng::ForStream).
+constexpr uint64_t kOdometryStream = 0x51'0d0e;
+constexpr uint64_t kLidarStream = 0x51'1da5;
+
+void RequireRate(int rate, int step_rate, const char* name) {
+  if (rate <= 0 || rate > step_rate || step_rate % rate != 0) {
+    throw std::invalid_argument(std::string("Simulation: ") + name + " (" + std::to_string(rate) +
+                                " Hz) must be > 0 and divide step_rate (" +
+                                std::to_string(step_rate) + " Hz)");
+  }
+}
+
+Pose2 DefaultStart(const std::vector<Waypoint>& route, const OccupancyGrid& grid) {
+  if (route.size() < 2) return Pose2{grid.origin().x, grid.origin().y, 0.0};
+  return Pose2{route[0].x, route[0].y,
+               std::atan2(route[1].y - route[0].y, route[1].x - route[0].x)};
+}
+
+std::shared_ptr<const OccupancyGrid> Require(std::shared_ptr<const OccupancyGrid> grid) {
+  if (!grid) throw std::invalid_argument("Simulation: null grid");
+  return grid;
+}
+
+}  // namespace
+
+void SimulationOptions::Validate() const {
+  if (step_rate <= 0 || step_rate > 100000) {
+    throw std::invalid_argument("Simulation: step_rate must be in [1, 100000] Hz, got " +
+                                std::to_string(step_rate));
+  }
+  RequireRate(scan_rate, step_rate, "scan_rate");
+  RequireRate(odom_rate, step_rate, "odom_rate");
+  vehicle.Validate();
+  pursuit.Validate();
+  odometry.Validate();
+  lidar.Validate();
+  if (!(speed > 0.0 && speed <= vehicle.max_speed)) {
+    throw std::invalid_argument(
+        "Simulation: speed must be in (0, max_speed = " + std::to_string(vehicle.max_speed) +
+        "] m/s, got " + std::to_string(speed));
+  }
+  if (!(max_lateral_accel > 0.0) || !std::isfinite(max_lateral_accel)) {
+    throw std::invalid_argument("Simulation: max_lateral_accel must be finite and > 0");
+  }
+  if (!(cmd_timeout > 0.0) || !std::isfinite(cmd_timeout)) {
+    throw std::invalid_argument("Simulation: cmd_timeout must be finite and > 0");
+  }
+  if (!laser_mount.IsFinite()) throw std::invalid_argument("Simulation: laser_mount not finite");
+}
+
+double SteeringForYawRate(double speed, double yaw_rate, double wheelbase, double fallback) {
+  if (!(std::abs(speed) >= 1e-3)) return fallback;
+  return std::atan(wheelbase * yaw_rate / speed);
+}
+
+Simulation::Simulation(std::shared_ptr<const OccupancyGrid> grid, std::vector<Waypoint> route,
+                       const SimulationOptions& options, std::optional<Pose2> start)
+    : options_(options),
+      grid_(Require(std::move(grid))),
+      odometry_((options_.Validate(), options_.odometry)),
+      lidar_(grid_, options_.lidar),
+      odom_rng_(Rng::ForStream(options_.seed, kOdometryStream)),
+      lidar_rng_(Rng::ForStream(options_.seed, kLidarStream)) {
+  if (!route.empty()) {
+    PurePursuit::Options p = options_.pursuit;
+    p.wheelbase = options_.vehicle.wheelbase;
+    p.max_steering = options_.vehicle.max_steering;
+    pursuit_ = std::make_unique<PurePursuit>(route, p);
+    mode_ = DriveMode::kRoute;
+  }
+  start_ = start ? *start : DefaultStart(route, *grid_);
+  if (!start_.IsFinite() || !FreeAt(start_)) {
+    throw std::invalid_argument("Simulation: the start pose (" + std::to_string(start_.x) + ", " +
+                                std::to_string(start_.y) + ") m is not in a free map cell");
+  }
+  vehicle_ = std::make_unique<Vehicle>(options_.vehicle, start_);
+  odom_every_ = options_.step_rate / options_.odom_rate;
+  scan_every_ = options_.step_rate / options_.scan_rate;
+  scan_.reserve(options_.lidar.beams);
+  PrepareOutputs();
+}
+
+bool Simulation::FreeAt(const Pose2& p) const {
+  return grid_->StateAt(p.x, p.y) == CellState::kFree;
+}
+
+bool Simulation::Command(double speed, double steering) {
+  if (!std::isfinite(speed) || !std::isfinite(steering)) return false;
+  mode_ = DriveMode::kCommand;
+  cmd_speed_ = speed;
+  cmd_steering_ = steering;
+  cmd_time_ = time();
+  return true;
+}
+
+double Simulation::true_yaw_rate() const { return last_step_rotation_ * options_.step_rate; }
+
+void Simulation::Step() {
+  const double dt = 1.0 / options_.step_rate;
+  double speed_cmd = 0.0, steering_cmd = vehicle_->steering();
+  switch (mode_) {
+    case DriveMode::kRoute: {
+      steering_cmd = pursuit_->Steering(vehicle_->pose());
+      const double curvature = std::abs(std::tan(steering_cmd)) / options_.vehicle.wheelbase;
+      speed_cmd = options_.speed;
+      if (curvature > 1e-9) {
+        speed_cmd = std::min(speed_cmd, std::sqrt(options_.max_lateral_accel / curvature));
+      }
+      break;
+    }
+    case DriveMode::kCommand:
+      steering_cmd = cmd_steering_;
+      // A command older than cmd_timeout stops the car (a lost teleop link must not run away).
+      speed_cmd = time() - cmd_time_ <= options_.cmd_timeout ? cmd_speed_ : 0.0;
+      break;
+    case DriveMode::kIdle:
+      break;
+  }
+  const Pose2 before = vehicle_->pose();
+  Pose2 increment = vehicle_->Step(dt, speed_cmd, steering_cmd);
+  if (!FreeAt(vehicle_->pose())) {
+    // Undo the step and stop against the obstacle.
+    ++collisions_;
+    vehicle_ = std::make_unique<Vehicle>(options_.vehicle, before, 0.0);
+    increment = Pose2{};
+  }
+  last_step_rotation_ = increment.theta;
+  // Odometry integrates the whole period's true motion, corrupted once per message: the noise
+  // then means the same for any step_rate.
+  pending_increment_ = Compose(pending_increment_, increment);
+  ++tick_;
+  PrepareOutputs();
+}
+
+void Simulation::PrepareOutputs() {
+  if (odom_due() && tick_ > 0) {
+    const Pose2 noisy = odometry_.Apply(pending_increment_, odom_rng_);
+    const double period = static_cast<double>(odom_every_) / options_.step_rate;
+    const double dist = std::hypot(noisy.x, noisy.y);
+    odom_speed_ = (noisy.x < 0.0 ? -dist : dist) / period;
+    odom_yaw_rate_ = noisy.theta / period;
+    pending_increment_ = Pose2{};
+  }
+  if (scan_due()) lidar_.Scan(laser_pose(), lidar_rng_, &scan_);
+}
+
+}  // namespace sim
+}  // namespace racecar_mcl
