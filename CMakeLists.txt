@@ -16,8 +16,10 @@ if(MCL_NATIVE)
 endif()
 
 set(ROS_COMPONENTS roscpp nodelet pluginlib tf2 tf2_ros sensor_msgs nav_msgs geometry_msgs
-  std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs)
-find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS})
+  std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs rosgraph_msgs)
+find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
+add_message_files(FILES PoseError.msg FilterStatus.msg)
+generate_messages(DEPENDENCIES std_msgs)
 generate_dynamic_reconfigure_options(cfg/MCL.cfg)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -27,7 +29,7 @@ find_package(Threads REQUIRED)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES racecar_mcl_core racecar_mcl_sim racecar_mcl_ros racecar_mcl_nodelets
-  CATKIN_DEPENDS ${ROS_COMPONENTS}
+  CATKIN_DEPENDS ${ROS_COMPONENTS} message_runtime
   DEPENDS EIGEN3 OpenCV
 )
 
@@ -76,12 +78,15 @@ add_library(racecar_mcl_ros
   src/ros/params.cpp
   src/ros/conversions.cpp
   src/ros/localizer.cpp
+  src/ros/sim_params.cpp
+  src/ros/simulator.cpp
+  src/ros/evaluator.cpp
 )
 target_include_directories(racecar_mcl_ros PUBLIC ${catkin_INCLUDE_DIRS})
-target_link_libraries(racecar_mcl_ros racecar_mcl_core ${catkin_LIBRARIES})
-add_dependencies(racecar_mcl_ros ${PROJECT_NAME}_gencfg)
+target_link_libraries(racecar_mcl_ros racecar_mcl_core racecar_mcl_sim ${catkin_LIBRARIES})
+add_dependencies(racecar_mcl_ros ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
 target_include_directories(racecar_mcl_ros PUBLIC ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
-add_library(racecar_mcl_nodelets src/ros/localizer_nodelet.cpp)
+add_library(racecar_mcl_nodelets src/ros/nodelets.cpp)
 target_link_libraries(racecar_mcl_nodelets racecar_mcl_ros)
 add_executable(localizer_node src/ros/localizer_node.cpp)
 target_link_libraries(localizer_node racecar_mcl_ros)
@@ -141,6 +146,8 @@ if(CATKIN_ENABLE_TESTING)
     add_test(NAME sim.${name} COMMAND sim_${name}_test)
   endforeach()
   # --- end of simulator tests -----------------------------------------------------------------
+  add_test(NAME scripts.mcl_report
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/scripts/mcl_report_test.py)
   add_test(NAME core.ros_free
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_core_ros_free.sh ${CMAKE_CURRENT_SOURCE_DIR})
 

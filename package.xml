@@ -24,9 +24,14 @@
   <depend>diagnostic_msgs</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>tf2_msgs</depend>
+  <depend>rosgraph_msgs</depend>
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>
+  <!-- msg/: PoseError, FilterStatus -->
+  <build_depend>message_generation</build_depend>
+  <build_export_depend>message_runtime</build_export_depend>
+  <exec_depend>message_runtime</exec_depend>
 
   <!-- scripts/: map generator, benchmark plots -->
   <exec_depend>python3-numpy</exec_depend>

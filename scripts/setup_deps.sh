@@ -17,6 +17,7 @@ DEBIAN_PACKAGES=(
   python3-dynamic-reconfigure librosbag-dev python3-rosbag python3-rostest librostest-dev
   rosbash colcon python3-colcon-ros python3-colcon-bash libeigen3-dev libopencv-dev libyaml-cpp-dev libgtest-dev
   rviz xvfb python3-matplotlib python3-numpy python3-yaml tf2-tools python3-diagnostic-msgs
+  ros-message-generation ros-message-runtime python3-genmsg python3-gencpp python3-genpy
   cmake g++ make
 )
 # Tools used on top of ROS Noetic's rosdep keys (build tool, formatting, plots, headless RViz).

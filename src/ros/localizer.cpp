@@ -4,6 +4,8 @@
 #include <geometry_msgs/PoseArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <racecar_mcl/FilterStatus.h>
+#include <std_msgs/Bool.h>
 #include <std_msgs/Float64.h>
 
 #include <algorithm>
@@ -40,6 +42,9 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
   fake_scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>("/pf/viz/fake_scan", 1);
   pose_pub_ = pnh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("pose", 10);
   ess_pub_ = pnh_.advertise<std_msgs::Float64>("ess", 10);
+  status_pub_ = pnh_.advertise<racecar_mcl::FilterStatus>("status", 10);
+  ready_pub_ = pnh_.advertise<std_msgs::Bool>("ready", 1, /*latch=*/true);
+  PublishReady(false);
   diagnostics_pub_ = nh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
   if (settings_.map_source == "file") {
     map_pub_ = nh_.advertise<nav_msgs::OccupancyGrid>("map", 1, /*latch=*/true);
@@ -348,7 +353,10 @@ void Localizer::ApplyPending() {
     global = pending_global_;
     pending_global_ = false;
   }
-  if (map) core_->SetMap(map);
+  if (map) {
+    core_->SetMap(map);
+    PublishReady(true);
+  }
   if (prepared) {
     const bool rebuild = core_->Apply(*prepared);
     ROS_INFO("racecar_mcl: reconfigured: %d particles, %d beams, squash %.2f",
@@ -462,8 +470,11 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
   Pose2 odom_pose;
   if (!OdometryAt(stamp, &odom_pose)) return;
 
+  const ros::WallTime update_start = ros::WallTime::now();
   const UpdateResult r =
       core_->ProcessScan(ToScanView(*scan), mount, upside_down, odom_pose, stamp.toSec());
+  const double update_ms = (ros::WallTime::now() - update_start).toSec() * 1e3;
+  const char* result = "updated";
   using Status = UpdateResult::Status;
   switch (r.status) {
     case Status::kNoMap:
@@ -483,15 +494,18 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
       return;
     case Status::kCorrectionRejected:
       ROS_WARN_THROTTLE(5.0, "racecar_mcl: no particle explains the scan: weights kept");
+      result = "correction_rejected";
+      break;
+    case Status::kStationary:  // the estimate is republished for the new scan time
+      result = "stationary";
       break;
     case Status::kUpdated:
-    case Status::kStationary:  // the estimate is republished for the new scan time
       break;
   }
   if (r.odometry_jump) {
     ROS_WARN_THROTTLE(5.0, "racecar_mcl: odometry jumped (reset?): motion not applied");
   }
-  Publish(*scan, mount, upside_down);
+  Publish(*scan, mount, upside_down, result, update_ms);
   const double latency_ms = (ros::WallTime::now() - received).toSec() * 1e3;
   std::lock_guard<std::mutex> lock(stats_mutex_);
   latencies_ms_.push_back(latency_ms);
@@ -499,6 +513,12 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
     latencies_ms_.erase(latencies_ms_.begin(), latencies_ms_.begin() + 1000);
   ++updates_since_diag_;
   last_ess_ = core_->filter().ess();
+}
+
+void Localizer::PublishReady(bool ready) {
+  std_msgs::Bool msg;
+  msg.data = ready;
+  ready_pub_.publish(msg);
 }
 
 void Localizer::TakeSnapshot() {
@@ -510,7 +530,7 @@ void Localizer::TakeSnapshot() {
 }
 
 void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
-                        bool upside_down) {
+                        bool upside_down, const char* result, double update_ms) {
   const PoseEstimate& e = core_->estimate();
   const Pose2 map_to_odom = core_->map_to_odom();
   if (!e.mean.IsFinite() || !e.covariance.allFinite() || !map_to_odom.IsFinite()) {
@@ -567,6 +587,14 @@ void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& 
   std_msgs::Float64 ess;
   ess.data = core_->filter().ess();
   ess_pub_.publish(ess);
+  racecar_mcl::FilterStatus status;
+  status.header = pose.header;
+  status.result = result;
+  status.ess = ess.data;
+  status.particles = static_cast<uint32_t>(core_->filter().size());
+  status.update_ms = update_ms;
+  status.updates = core_->counters().updates;
+  status_pub_.publish(status);
   if (particles_pub_.getNumSubscribers() > 0) PublishParticles(stamp);
   if (fake_scan_pub_.getNumSubscribers() > 0) PublishFakeScan(scan, mount, upside_down);
 }

@@ -68,12 +68,16 @@ class Localizer {
   void ApplyPending();
   void Process(const sensor_msgs::LaserScan::ConstPtr& scan, const ros::WallTime& received);
   bool OdometryAt(const ros::Time& stamp, Pose2* odom_pose);
-  void Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount, bool upside_down);
+  /// `result` and `update_ms` (the filter update's wall time) go into ~status.
+  void Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount, bool upside_down,
+               const char* result, double update_ms);
   /// Copies what the diagnostics timer reports (worker thread).
   void TakeSnapshot();
   void PublishFakeScan(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
                        bool upside_down);
   void PublishParticles(const ros::Time& stamp);
+  /// Latched ~ready: true once a map is in use (simulators and tests wait for it).
+  void PublishReady(bool ready);
 
   // Map loading: builds the raycaster (slow) and hands the bundle to the worker.
   void BuildAndHandOver(std::shared_ptr<const OccupancyGrid> grid, const LocalizerOptions& options,
@@ -96,7 +100,7 @@ class Localizer {
   ros::Subscriber scan_sub_, odom_sub_, initial_pose_sub_, map_sub_;
   ros::ServiceServer global_srv_;
   ros::Publisher pose_odom_pub_, inferred_pose_pub_, particles_pub_, fake_scan_pub_, pose_pub_,
-      ess_pub_, diagnostics_pub_, map_pub_;
+      ess_pub_, status_pub_, ready_pub_, diagnostics_pub_, map_pub_;
   ros::Timer diagnostics_timer_;
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<dynamic_reconfigure::Server<MCLConfig>> reconfigure_;

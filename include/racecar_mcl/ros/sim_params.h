@@ -1,0 +1,78 @@
+// Every ROS parameter of the simulator and the evaluator nodelets, read in this one place.
+#pragma once
+
+#include <ros/node_handle.h>
+
+#include <string>
+#include <vector>
+
+#include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/sim/simulation.h"
+
+namespace racecar_mcl {
+namespace ros_glue {
+
+struct SimulatorSettings {
+  sim::SimulationOptions sim;
+  std::string map_file;    ///< map_server yaml the car drives in (required)
+  std::string route_file;  ///< waypoints yaml; default: the map's `<name>.route.yaml` if present
+  bool use_route = true;   ///< false: stand still until /cmd_vel commands arrive
+  /// Sim seconds per wall second (> 0), or 0 for as fast as possible.
+  double rate = 1.0;
+  bool publish_clock = true;  ///< publish /clock (the launch file must set /use_sim_time)
+  double start_time = 1.0;    ///< [s] ROS time of tick 0 when publishing /clock
+  double duration = 0.0;      ///< [s] of sim time, then stop stepping; 0: run forever
+  /// Latched std_msgs/Bool topics (the localizer's and the evaluator's ~ready) that must all
+  /// read true before the first step: no scan is lost to a localizer still building its map.
+  std::vector<std::string> wait_for;
+  std::string map_frame = "map";
+  std::string odom_frame = "odom";
+  std::string base_frame = "base_link";
+  std::string laser_frame = "laser";
+  std::string ground_truth_frame = "base_link_gt";  ///< child of map_frame, the true base_link
+  bool publish_odom_tf = true;                      ///< odom -> base_link with every /odom
+  /// /initialpose sent once, initial_pose_delay s after the start: the truth plus this offset
+  /// [m, m, rad] in the map frame, with these variances [m^2, m^2, rad^2] (RViz's defaults).
+  bool send_initial_pose = true;
+  double initial_pose_delay = 0.5;
+  Pose2 initial_pose_offset{0.4, 0.3, 0.3};
+  double initial_cov[3] = {0.25, 0.25, 0.0685};
+};
+
+/// Private parameters (`~name`):
+///   world: map_file, route_file, use_route, seed, rate, publish_clock, start_time, duration,
+///     wait_for (list of topics)
+///   car: speed, max_lateral_accel, cmd_timeout, wheelbase, max_speed, max_steering, max_accel,
+///     lookahead, laser_x, laser_y, laser_yaw
+///   rates: step_rate, scan_rate, odom_rate
+///   odometry: odometry_noise (none | gaussian | drift), odom_k_t, odom_k_r, odom_k_rt,
+///     odom_scale_error, odom_heading_bias
+///   lidar: beams, fov, range_min, range_max, sigma_hit, p_dropout, p_short, p_random
+///   frames: map_frame, odom_frame, base_frame, laser_frame, ground_truth_frame,
+///     publish_odom_tf
+///   initial pose: send_initial_pose, initial_pose_delay, initial_pose_offset_x,
+///     initial_pose_offset_y, initial_pose_offset_a, initial_cov_xx, initial_cov_yy,
+///     initial_cov_aa
+/// Throws std::invalid_argument naming the parameter (wrong type, bad choice, out of range).
+SimulatorSettings LoadSimulatorSettings(const ros::NodeHandle& pnh);
+
+struct EvaluatorSettings {
+  std::string estimate_topic = "/particle_filter/pose";  ///< PoseWithCovarianceStamped
+  std::string status_topic = "/particle_filter/status";  ///< racecar_mcl/FilterStatus
+  std::string ground_truth_topic = "/sim/ground_truth";  ///< nav_msgs/Odometry, map frame
+  std::string odom_topic = "/odom";                      ///< nav_msgs/Odometry, odom frame
+  std::string error_topic = "/sim/pose_error";           ///< racecar_mcl/PoseError out
+  std::string csv_file;  ///< written row by row when set (directories must exist)
+  /// [s] of sim time after the initial pose, then close the CSV and shut the process down
+  /// (run the evaluator as its own process then); 0: run until stopped.
+  double duration = 0.0;
+  /// [s] an estimate waits this long (in ground-truth time) for its FilterStatus.
+  double status_wait = 0.5;
+};
+
+/// Private parameters: estimate_topic, status_topic, ground_truth_topic, odom_topic,
+/// error_topic, csv_file, duration, status_wait. Throws std::invalid_argument.
+EvaluatorSettings LoadEvaluatorSettings(const ros::NodeHandle& pnh);
+
+}  // namespace ros_glue
+}  // namespace racecar_mcl

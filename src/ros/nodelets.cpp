@@ -1,0 +1,23 @@
+// The nodelets of the package. racecar_mcl/Localizer: in a manager with a nodelet lidar driver
+// scans arrive without a copy (urg_node is a plain node in ROS 1, so not on the MIT car).
+// racecar_mcl/Simulator and racecar_mcl/Evaluator: the simulated car and the error logger.
+#include <pluginlib/class_list_macros.hpp>
+
+#include "racecar_mcl/ros/evaluator.h"
+#include "racecar_mcl/ros/glue_nodelet.h"
+#include "racecar_mcl/ros/localizer.h"
+#include "racecar_mcl/ros/simulator.h"
+
+namespace racecar_mcl {
+
+// The localizer and the simulator lock their own state; the evaluator's callbacks run one at a
+// time.
+using LocalizerNodelet = ros_glue::GlueNodelet<ros_glue::Localizer, true>;
+using SimulatorNodelet = ros_glue::GlueNodelet<ros_glue::Simulator, true>;
+using EvaluatorNodelet = ros_glue::GlueNodelet<ros_glue::Evaluator, false>;
+
+}  // namespace racecar_mcl
+
+PLUGINLIB_EXPORT_CLASS(racecar_mcl::LocalizerNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(racecar_mcl::SimulatorNodelet, nodelet::Nodelet)
+PLUGINLIB_EXPORT_CLASS(racecar_mcl::EvaluatorNodelet, nodelet::Nodelet)

@@ -1,0 +1,257 @@
+#include "racecar_mcl/ros/simulator.h"
+
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/LaserScan.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "racecar_mcl/core/map_loader.h"
+#include "racecar_mcl/ros/conversions.h"
+
+namespace racecar_mcl {
+namespace ros_glue {
+namespace {
+
+// When the simulation falls this far behind its wall-clock schedule [s], it re-bases the
+// schedule instead of running a burst to catch up.
+constexpr double kMaxLag = 0.25;
+
+geometry_msgs::TransformStamped Transform(const ros::Time& stamp, const std::string& parent,
+                                          const std::string& child, const Pose2& pose) {
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = stamp;
+  t.header.frame_id = parent;
+  t.child_frame_id = child;
+  t.transform = ToTransformMsg(pose);
+  return t;
+}
+
+}  // namespace
+
+Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), settings_(LoadSimulatorSettings(pnh)) {
+  auto grid = std::make_shared<const OccupancyGrid>(LoadMap(settings_.map_file));
+  std::vector<sim::Waypoint> route;
+  if (settings_.use_route) route = sim::LoadRoute(settings_.route_file);
+  sim_ = std::make_unique<sim::Simulation>(grid, route, settings_.sim);
+
+  if (settings_.publish_clock) {
+    clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    start_stamp_ = ros::Time(settings_.start_time);
+    bool use_sim_time = false;
+    ros::param::get("/use_sim_time", use_sim_time);
+    if (!use_sim_time) {
+      ROS_WARN(
+          "racecar_mcl simulator: publishing /clock but /use_sim_time is not set: other "
+          "nodes will not follow the simulation's time");
+    }
+  } else {
+    start_stamp_ = ros::Time::now();
+    if (settings_.rate != 1.0) {
+      ROS_WARN(
+          "racecar_mcl simulator: ~rate %.2f without /clock: stamps run %s than the wall "
+          "clock",
+          settings_.rate, settings_.rate > 1.0 || settings_.rate == 0.0 ? "faster" : "slower");
+    }
+  }
+  odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 50);
+  scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>("scan", 10);
+  truth_pub_ = nh_.advertise<nav_msgs::Odometry>("sim/ground_truth", 100);
+  if (settings_.send_initial_pose) {
+    initial_pose_pub_ =
+        nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("initialpose", 1, /*latch=*/true);
+  }
+  cmd_sub_ = nh_.subscribe("cmd_vel", 10, &Simulator::OnCommand, this);
+  for (const std::string& topic : settings_.wait_for) {
+    ready_[topic] = false;
+    ready_subs_.push_back(
+        nh_.subscribe<std_msgs::Bool>(topic, 1, [this, topic](const std_msgs::Bool::ConstPtr& msg) {
+          std::lock_guard<std::mutex> lock(ready_mutex_);
+          ready_[topic] = msg->data;
+        }));
+  }
+  static_broadcaster_.sendTransform(Transform(start_stamp_, settings_.base_frame,
+                                              settings_.laser_frame, settings_.sim.laser_mount));
+  ROS_INFO("racecar_mcl simulator: map %s, %s, odometry noise '%s', seed %lu, rate %.1fx",
+           settings_.map_file.c_str(),
+           settings_.use_route ? ("route " + settings_.route_file).c_str() : "no route (/cmd_vel)",
+           sim::ToString(settings_.sim.odometry.condition),
+           static_cast<unsigned long>(settings_.sim.seed), settings_.rate);
+  thread_ = std::thread(&Simulator::Run, this);
+}
+
+Simulator::~Simulator() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+ros::Time Simulator::StampOf(int64_t tick) const {
+  // Integer nanoseconds: no drift however long the run.
+  const int64_t ns = tick * 1000000000LL / settings_.sim.step_rate;
+  return start_stamp_ + ros::Duration().fromNSec(ns);
+}
+
+void Simulator::OnCommand(const geometry_msgs::Twist::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(sim_mutex_);
+  const double steering =
+      sim::SteeringForYawRate(msg->linear.x, msg->angular.z, settings_.sim.vehicle.wheelbase, 0.0);
+  if (!sim_->Command(msg->linear.x, steering)) {
+    ++rejected_commands_;
+    ROS_WARN_THROTTLE(5.0, "racecar_mcl simulator: non-finite /cmd_vel ignored (%ld so far)",
+                      static_cast<long>(rejected_commands_));
+  }
+}
+
+bool Simulator::WaitUntilReady() {
+  const auto start = std::chrono::steady_clock::now();
+  while (!stop_ && ros::ok()) {
+    std::string waiting;
+    {
+      std::lock_guard<std::mutex> lock(ready_mutex_);
+      for (const auto& r : ready_) {
+        if (!r.second) waiting += (waiting.empty() ? "" : ", ") + r.first;
+      }
+    }
+    if (waiting.empty()) {
+      if (!ready_.empty()) {
+        ROS_INFO("racecar_mcl simulator: everything ready after %.1f s of wall time",
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      }
+      return true;
+    }
+    ROS_INFO_THROTTLE(5.0, "racecar_mcl simulator: waiting for %s", waiting.c_str());
+    if (settings_.publish_clock) {  // keeps other nodes' clocks at tick 0 meanwhile
+      rosgraph_msgs::Clock clock;
+      clock.clock = StampOf(0);
+      clock_pub_.publish(clock);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return false;
+}
+
+void Simulator::Run() {
+  using Clock = std::chrono::steady_clock;
+  const double tick_wall =
+      settings_.rate > 0.0 ? 1.0 / (settings_.sim.step_rate * settings_.rate) : 0.0;
+  auto schedule_start = Clock::now();
+  int64_t schedule_tick = 0;
+  bool finished = false;
+  if (!WaitUntilReady()) return;
+  {
+    std::lock_guard<std::mutex> lock(sim_mutex_);
+    PublishTick();  // tick 0
+  }
+  while (!stop_ && ros::ok()) {
+    if (finished) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
+    if (tick_wall > 0.0) {
+      const auto due = schedule_start + std::chrono::duration<double>(
+                                            tick_wall * (sim_->tick() + 1 - schedule_tick));
+      const auto now = Clock::now();
+      if (now < due) {
+        std::this_thread::sleep_until(due);
+      } else if (std::chrono::duration<double>(now - due).count() > kMaxLag) {
+        ROS_WARN_THROTTLE(10.0, "racecar_mcl simulator: cannot keep up with rate %.1f",
+                          settings_.rate);
+        schedule_start = now;
+        schedule_tick = sim_->tick();
+      }
+    }
+    std::lock_guard<std::mutex> lock(sim_mutex_);
+    sim_->Step();
+    PublishTick();
+    if (settings_.duration > 0.0 && sim_->time() >= settings_.duration) {
+      finished = true;
+      ROS_INFO("racecar_mcl simulator: %.1f s of sim time done; holding the last state",
+               sim_->time());
+    }
+  }
+}
+
+void Simulator::PublishTick() {
+  const sim::Simulation& s = *sim_;
+  const ros::Time stamp = StampOf(s.tick());
+  if (settings_.publish_clock) {
+    rosgraph_msgs::Clock clock;
+    clock.clock = stamp;
+    clock_pub_.publish(clock);
+  }
+  if (s.collisions() > reported_collisions_) {
+    reported_collisions_ = s.collisions();
+    ROS_WARN_THROTTLE(5.0, "racecar_mcl simulator: the car hit an obstacle and stopped (%ld steps)",
+                      static_cast<long>(reported_collisions_));
+  }
+  if (s.odom_due()) {
+    nav_msgs::Odometry odom;
+    odom.header.stamp = stamp;
+    odom.header.frame_id = settings_.odom_frame;
+    odom.child_frame_id = settings_.base_frame;
+    odom.pose.pose = ToPoseMsg(s.odom_pose());
+    odom.twist.twist.linear.x = s.odom_speed();
+    odom.twist.twist.angular.z = s.odom_yaw_rate();
+    if (settings_.publish_odom_tf) {
+      tf_broadcaster_.sendTransform(
+          Transform(stamp, settings_.odom_frame, settings_.base_frame, s.odom_pose()));
+    }
+    odom_pub_.publish(odom);
+  }
+  if (s.odom_due() || s.scan_due()) {
+    nav_msgs::Odometry truth;
+    truth.header.stamp = stamp;
+    truth.header.frame_id = settings_.map_frame;
+    truth.child_frame_id = settings_.base_frame;
+    truth.pose.pose = ToPoseMsg(s.truth());
+    truth.twist.twist.linear.x = s.true_speed();
+    truth.twist.twist.angular.z = s.true_yaw_rate();
+    truth_pub_.publish(truth);
+    tf_broadcaster_.sendTransform(
+        Transform(stamp, settings_.map_frame, settings_.ground_truth_frame, s.truth()));
+  }
+  if (s.scan_due()) {
+    const sim::LidarSimOptions& l = settings_.sim.lidar;
+    sensor_msgs::LaserScan scan;
+    scan.header.stamp = stamp;
+    scan.header.frame_id = settings_.laser_frame;
+    scan.angle_min = static_cast<float>(l.angle_min());
+    scan.angle_increment = static_cast<float>(l.angle_increment());
+    scan.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
+    scan.time_increment = 0.0f;  // every beam is cast from the pose at the stamp
+    scan.scan_time = 1.0f / settings_.sim.scan_rate;
+    scan.range_min = static_cast<float>(l.range_min);
+    scan.range_max = static_cast<float>(l.range_max);
+    scan.ranges = s.scan();
+    scan_pub_.publish(scan);
+  }
+  if (settings_.send_initial_pose && !initial_pose_sent_ &&
+      s.time() >= settings_.initial_pose_delay) {
+    PublishInitialPose(stamp);
+  }
+}
+
+void Simulator::PublishInitialPose(const ros::Time& stamp) {
+  const Pose2& t = sim_->truth();
+  const Pose2& d = settings_.initial_pose_offset;
+  geometry_msgs::PoseWithCovarianceStamped msg;
+  msg.header.stamp = stamp;
+  msg.header.frame_id = settings_.map_frame;
+  msg.pose.pose = ToPoseMsg(Pose2{t.x + d.x, t.y + d.y, WrapAngle(t.theta + d.theta)});
+  msg.pose.covariance[0] = settings_.initial_cov[0];
+  msg.pose.covariance[7] = settings_.initial_cov[1];
+  msg.pose.covariance[35] = settings_.initial_cov[2];
+  initial_pose_pub_.publish(msg);
+  initial_pose_sent_ = true;
+  ROS_INFO("racecar_mcl simulator: initial pose sent, (%.2f, %.2f) m and %.2f rad off the truth",
+           d.x, d.y, d.theta);
+}
+
+}  // namespace ros_glue
+}  // namespace racecar_mcl
