@@ -5,6 +5,7 @@ export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
 
 # `NATIVE=1` builds with -march=native into its own workspace (build/ws-native).
 NATIVE ?=
+GUI ?=
 WS := build/ws$(if $(NATIVE),-native,)
 BUILD_TYPE ?= Release
 CMAKE_ARGS ?=
@@ -35,12 +36,10 @@ bench: build
 	@mkdir -p $(BENCH_OUT)
 	@$(SETUP) && bash scripts/run_benchmarks.sh $(BENCH_OUT)$(if $(NATIVE),/native,)
 
-# Until the simulator and the localizer exist (issues #4, #5), the demo is the raycasting core
-# on the bundled basement map, with the filter's query pattern.
+# The simulator and the localizer on the bundled basement map under three odometry-noise
+# conditions (scripts/run_demo.sh; GUI=1 opens RViz on the runs). Results in results/demo/.
 demo: deps build
-	@$(SETUP) && rosrun racecar_mcl raycast_bench --map maps/basement.yaml --queries mcl \
-	  --threads 1,2 --repeat 3 | grep -v '^{'
-	@echo "make demo: this is the raycasting core only; simulator + localizer runs come with issue #5."
+	@$(SETUP) && GUI=$(GUI) bash scripts/run_demo.sh
 
 format:
 	clang-format -i $$(git ls-files '*.h' '*.cpp')

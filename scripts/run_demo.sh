@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# `make demo`: the simulator and the localizer on the bundled basement map, once per odometry
+# noise condition (none, gaussian, drift), each for DURATION s of sim time at RATE x real time,
+# headless; then scripts/mcl_report.py writes the plots, TUM trajectories and summary.json to
+# OUT and the table is printed with the issue's targets checked.
+# Environment: OUT (results/demo), MAP (maps/basement.yaml), DURATION (60), RATE (4), SEED (1),
+# PARTICLES (4000), CONDITIONS ("none gaussian drift"), GUI (1: RViz on the runs).
+# Needs the package built and its workspace sourced (the Makefile does both).
+set -euo pipefail
+export PATH=/usr/bin:/bin:$PATH
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=$(mkdir -p "${OUT:-$root/results/demo}" && cd "${OUT:-$root/results/demo}" && pwd)
+map=$(cd "$(dirname "${MAP:-$root/maps/basement.yaml}")" && pwd)/$(basename "${MAP:-basement.yaml}")
+duration=${DURATION:-60}
+rate=${RATE:-4}
+seed=${SEED:-1}
+particles=${PARTICLES:-4000}
+conditions=${CONDITIONS:-none gaussian drift}
+rviz=false
+if [ "${GUI:-}" = 1 ]; then
+  if [ -n "${DISPLAY:-}" ]; then rviz=true; else echo "run_demo: GUI=1 but no DISPLAY: headless"; fi
+fi
+
+# A private master on a free port: the demo never talks to a roscore the user has running.
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("", 0)); print(s.getsockname()[1])')
+export ROS_MASTER_URI=http://localhost:$port
+export ROS_LOG_DIR=$out/ros_log
+
+runs=()
+start=$(date +%s)
+for cond in $conditions; do
+  csv=$out/$cond.csv
+  rm -f "$csv"
+  echo "run_demo: $cond odometry, ${duration} s of sim time at ${rate}x on $(basename "$map") ..."
+  # The evaluator ends the launch after `duration`; the timeout only guards against a hang.
+  limit=$(python3 -c "print(int(60 + 3 * $duration / max($rate, 0.25)))")
+  if ! timeout --kill-after=10 "$limit" roslaunch -p "$port" racecar_mcl sim.launch \
+      map:="$map" odometry_noise:="$cond" rate:="$rate" seed:="$seed" particles:="$particles" \
+      duration:="$duration" csv:="$csv" rviz:="$rviz" output:=screen >"$out/$cond.log" 2>&1; then
+    echo "run_demo: the $cond run failed or timed out; its log: $out/$cond.log" >&2
+    tail -20 "$out/$cond.log" >&2
+    exit 1
+  fi
+  rows=$(($(wc -l <"$csv") - 1))
+  if [ "$rows" -lt 1 ]; then
+    echo "run_demo: the $cond run logged no estimates; see $out/$cond.log" >&2
+    exit 1
+  fi
+  runs+=(--run "$cond=$csv")
+done
+
+python3 "$root/scripts/mcl_report.py" "${runs[@]}" --out "$out" --map "$map" \
+  --title "racecar_mcl on $(basename "$map" .yaml): $particles particles, seed $seed"
+python3 - "$out/summary.json" <<'PY'
+import json, math, sys
+# The targets of issue #5 (after convergence, every condition).
+targets = [("rmse_xy_m", 0.05, "position RMSE <= 0.05 m"),
+           ("p95_xy_m", 0.10, "position p95 <= 0.10 m"),
+           ("mean_abs_yaw_rad", math.radians(1.0), "mean |yaw error| <= 1 deg"),
+           ("converge_s", 1.0, "converged within 1 s")]
+summary = json.load(open(sys.argv[1]))
+failed = 0
+for name, run in summary.items():
+    for key, limit, text in targets:
+        value = run.get(key)
+        ok = value is not None and value <= limit
+        failed += not ok
+        print(f"  {'ok  ' if ok else 'MISS'} {name:9s} {text}: {value}")
+print("run_demo: all targets met" if not failed else f"run_demo: {failed} target(s) missed")
+PY
+echo "run_demo: $(($(date +%s) - start)) s; results in $out (summary.json, *.png, *.csv, *.tum)"
