@@ -163,9 +163,15 @@ if(CATKIN_ENABLE_TESTING)
   add_executable(localizer_rostest test/ros/localizer_rostest.cpp)
   target_include_directories(localizer_rostest PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(localizer_rostest racecar_mcl_core ${catkin_LIBRARIES} GTest::GTest)
-  install(TARGETS test_feeder localizer_rostest
+  add_executable(sim_rostest test/ros/sim_rostest.cpp)
+  target_include_directories(sim_rostest PRIVATE ${catkin_INCLUDE_DIRS}
+    ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+  target_link_libraries(sim_rostest racecar_mcl_sim ${catkin_LIBRARIES} GTest::GTest)
+  add_dependencies(sim_rostest ${PROJECT_NAME}_generate_messages_cpp)
+  install(TARGETS test_feeder localizer_rostest sim_rostest
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-  set(ROS_TESTS localizer localizer_map_to_base topics_hz car_launch)
+  set(ROS_TESTS localizer localizer_map_to_base topics_hz car_launch
+    sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism)
   foreach(name ${ROS_TESTS})
     install(FILES test/ros/${name}.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
     add_test(NAME ros.${name}

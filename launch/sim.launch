@@ -20,6 +20,8 @@
   <arg name="send_initial_pose" default="true"
        doc="the simulator sends /initialpose: the truth 0.5 m and 0.3 rad off" />
   <arg name="rviz" default="false" doc="open RViz with rviz/sim.rviz" />
+  <arg name="extra_wait_for" default=""
+       doc="another latched std_msgs/Bool topic the simulator waits for (rostests)" />
   <arg name="output" default="screen" doc="screen or log" />
 
   <param name="/use_sim_time" value="true" />
@@ -35,8 +37,10 @@
     <param name="speed" value="$(arg speed)" />
     <param name="send_initial_pose" value="$(arg send_initial_pose)" />
     <!-- The first step waits for the localizer's map (and the evaluator's connections). -->
-    <rosparam if="$(arg evaluate)" param="wait_for">[/particle_filter/ready, /evaluator/ready]</rosparam>
-    <rosparam unless="$(arg evaluate)" param="wait_for">[/particle_filter/ready]</rosparam>
+    <rosparam if="$(arg evaluate)" param="wait_for" subst_value="true">
+      [/particle_filter/ready, /evaluator/ready, $(arg extra_wait_for)]</rosparam>
+    <rosparam unless="$(arg evaluate)" param="wait_for" subst_value="true">
+      [/particle_filter/ready, $(arg extra_wait_for)]</rosparam>
   </node>
 
   <include file="$(find racecar_mcl)/launch/localize.launch">

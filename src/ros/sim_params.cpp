@@ -1,5 +1,6 @@
 #include "racecar_mcl/ros/sim_params.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -55,6 +56,7 @@ SimulatorSettings LoadSimulatorSettings(const ros::NodeHandle& pnh) {
   Read(pnh, "duration", &s.duration);
   RequireNonNegative(s.duration, "duration");
   Read(pnh, "wait_for", &s.wait_for);
+  s.wait_for.erase(std::remove(s.wait_for.begin(), s.wait_for.end(), ""), s.wait_for.end());
 
   Read(pnh, "speed", &o.speed);
   Read(pnh, "max_lateral_accel", &o.max_lateral_accel);

@@ -1,0 +1,275 @@
+// sim_rostest: rostests of the simulator with the localizer and the evaluator (sim_*.test).
+//
+// SimLocalize.* (sim_localize_*.test: sim.launch on maps/small.yaml under one odometry-noise
+// condition): the localizer converges from the simulator's offset initial pose and tracks the
+// car; the evaluator's PoseError agrees with the error recomputed here from the ground truth
+// and the published estimates. Private parameters: ~duration [s of sim time to watch after the
+// initial pose], ~p95_limit [m], ~converge_limit [s].
+//
+// SimDeterminism.* (sim_determinism.test: simulators in namespaces a, b (same seed) and c
+// (another seed)): a and b publish identical ground truth, odometry and scans, message by
+// message; c's truth is the same, its noisy odometry and scans are not.
+// Measured figures are printed on lines starting with "[metrics]".
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <gtest/gtest.h>
+#include <nav_msgs/Odometry.h>
+#include <racecar_mcl/PoseError.h>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_msgs/Bool.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/sim/pose_error.h"
+
+namespace racecar_mcl {
+namespace {
+
+// Convergence as scripts/mcl_report.py defines it: position and heading errors below these for
+// kHold s in a row.
+constexpr double kConvergedXy = 0.10;   // [m]
+constexpr double kConvergedYaw = 0.05;  // [rad]
+constexpr double kHold = 1.0;           // [s]
+constexpr double kStartupTimeout = 60.0;  // [s] wall: nodes up, map loaded (generous)
+
+Pose2 FromMsg(const geometry_msgs::Pose& p) {
+  const auto& q = p.orientation;
+  return Pose2{p.position.x, p.position.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
+}
+
+/// Polls `done` every 20 ms for up to `timeout` s of wall time.
+bool WaitFor(const std::function<bool()>& done, double timeout) {
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
+  while (ros::ok() && ros::WallTime::now() < end) {
+    if (done()) return true;
+    ros::WallDuration(0.02).sleep();
+  }
+  return done();
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+struct ErrorSample {
+  double stamp;
+  racecar_mcl::PoseError error;
+};
+
+TEST(SimLocalize, ConvergesAndTracks) {
+  ros::NodeHandle nh, pnh("~");
+  const double duration = pnh.param("duration", 20.0);
+  const double p95_limit = pnh.param("p95_limit", 0.15);
+  const double converge_limit = pnh.param("converge_limit", 1.0);
+
+  std::mutex mutex;
+  std::vector<ErrorSample> errors;
+  std::map<double, Pose2> truth, estimates;
+  double t0 = std::nan("");
+  auto error_sub = nh.subscribe<racecar_mcl::PoseError>(
+      "/sim/pose_error", 1000, [&](const racecar_mcl::PoseError::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        errors.push_back(ErrorSample{m->header.stamp.toSec(), *m});
+      });
+  auto truth_sub = nh.subscribe<nav_msgs::Odometry>(
+      "/sim/ground_truth", 1000, [&](const nav_msgs::Odometry::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        truth[m->header.stamp.toSec()] = FromMsg(m->pose.pose);
+      });
+  auto estimate_sub = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+      "/particle_filter/pose", 1000,
+      [&](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        estimates[m->header.stamp.toSec()] = FromMsg(m->pose.pose);
+      });
+  auto initial_sub = nh.subscribe<geometry_msgs::PoseWithCovarianceStamped>(
+      "/initialpose", 1, [&](const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& m) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (std::isnan(t0)) t0 = m->header.stamp.toSec();
+      });
+  // The simulator waits for this (its ~wait_for) so that nothing is missed here.
+  ros::Publisher ready = nh.advertise<std_msgs::Bool>("/test/ready", 1, /*latch=*/true);
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        return error_sub.getNumPublishers() > 0 && truth_sub.getNumPublishers() > 0 &&
+               estimate_sub.getNumPublishers() > 0 && initial_sub.getNumPublishers() > 0;
+      },
+      kStartupTimeout))
+      << "simulator, localizer or evaluator not up";
+  std_msgs::Bool go;
+  go.data = true;
+  ready.publish(go);
+
+  // Sim time runs at the launch file's rate; allow 10x the nominal wall time.
+  const bool watched = WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return !std::isnan(t0) && !errors.empty() && errors.back().stamp - t0 >= duration;
+      },
+      kStartupTimeout + 10.0 * duration);
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_TRUE(watched) << "only " << errors.size() << " PoseError messages";
+
+  // Every scan becomes an estimate and every estimate an error (40 Hz), none is NaN.
+  const size_t expected = static_cast<size_t>(duration * 40.0);
+  EXPECT_GE(errors.size(), expected * 95 / 100) << "scans lost between simulator and evaluator";
+  for (const ErrorSample& e : errors) {
+    ASSERT_TRUE(std::isfinite(e.error.distance) && std::isfinite(e.error.theta));
+  }
+
+  // The evaluator's numbers are estimate minus truth at the same stamp (the simulator publishes
+  // the truth at every scan stamp, so no interpolation is involved).
+  int checked = 0;
+  for (const ErrorSample& e : errors) {
+    const auto t = truth.find(e.stamp), est = estimates.find(e.stamp);
+    if (t == truth.end() || est == estimates.end()) continue;
+    const sim::PoseError mine = sim::ComputePoseError(t->second, est->second);
+    ASSERT_NEAR(e.error.x, mine.x, 1e-6);
+    ASSERT_NEAR(e.error.y, mine.y, 1e-6);
+    ASSERT_NEAR(e.error.theta, mine.theta, 1e-6);
+    ASSERT_NEAR(e.error.cross_track, mine.cross_track, 1e-6);
+    ++checked;
+  }
+  EXPECT_GE(checked, static_cast<int>(errors.size() * 9 / 10));
+
+  // Convergence: the first error of a kHold-long run of good ones.
+  double converged_at = std::nan("");
+  for (size_t i = 0; i < errors.size() && std::isnan(converged_at); ++i) {
+    bool good = true;
+    size_t j = i;
+    for (; j < errors.size() && errors[j].stamp <= errors[i].stamp + kHold; ++j) {
+      if (errors[j].error.distance >= kConvergedXy ||
+          std::abs(errors[j].error.theta) >= kConvergedYaw) {
+        good = false;
+        break;
+      }
+    }
+    if (good && errors.back().stamp >= errors[i].stamp + kHold) converged_at = errors[i].stamp;
+  }
+  ASSERT_FALSE(std::isnan(converged_at)) << "never converged";
+  const double converge_s = converged_at - t0;
+  std::vector<double> after;
+  double sum_sq = 0.0, max_xy = 0.0;
+  for (const ErrorSample& e : errors) {
+    if (e.stamp < converged_at) continue;
+    after.push_back(e.error.distance);
+    sum_sq += e.error.distance * e.error.distance;
+    max_xy = std::max(max_xy, e.error.distance);
+  }
+  const double p95 = Quantile(after, 0.95), rmse = std::sqrt(sum_sq / after.size());
+  std::printf("[metrics] converge_s %.3f rmse_xy_m %.4f p95_xy_m %.4f max_xy_m %.4f errors %zu\n",
+              converge_s, rmse, p95, max_xy, errors.size());
+  RecordProperty("p95_xy_mm", static_cast<int>(std::lround(p95 * 1000)));
+  EXPECT_LE(converge_s, converge_limit);
+  EXPECT_LT(p95, p95_limit);
+}
+
+/// The first `n` messages of one simulator's outputs.
+struct Recording {
+  std::vector<nav_msgs::Odometry> truth, odom;
+  std::vector<sensor_msgs::LaserScan> scans;
+};
+
+TEST(SimDeterminism, SameSeedSameRun) {
+  ros::NodeHandle nh;
+  const std::vector<std::string> names = {"a", "b", "c"};
+  std::map<std::string, Recording> rec;
+  std::mutex mutex;
+  std::vector<ros::Subscriber> subs;
+  for (const std::string& n : names) {
+    Recording* r = &rec[n];
+    subs.push_back(nh.subscribe<nav_msgs::Odometry>(
+        "/" + n + "/sim/ground_truth", 2000, [&mutex, r](const nav_msgs::Odometry::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          r->truth.push_back(*m);
+        }));
+    subs.push_back(nh.subscribe<nav_msgs::Odometry>(
+        "/" + n + "/odom", 2000, [&mutex, r](const nav_msgs::Odometry::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          r->odom.push_back(*m);
+        }));
+    subs.push_back(nh.subscribe<sensor_msgs::LaserScan>(
+        "/" + n + "/scan", 2000, [&mutex, r](const sensor_msgs::LaserScan::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex);
+          r->scans.push_back(*m);
+        }));
+  }
+  ros::Publisher ready = nh.advertise<std_msgs::Bool>("/test/ready", 1, /*latch=*/true);
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        for (const auto& s : subs) {
+          if (s.getNumPublishers() == 0) return false;
+        }
+        return true;
+      },
+      kStartupTimeout));
+  std_msgs::Bool go;
+  go.data = true;
+  ready.publish(go);
+  constexpr size_t kScans = 80;  // 2 s of scans
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const auto& n : names) {
+          if (rec[n].scans.size() < kScans) return false;
+        }
+        return true;
+      },
+      kStartupTimeout));
+  std::lock_guard<std::mutex> lock(mutex);
+  const Recording &a = rec["a"], &b = rec["b"], &c = rec["c"];
+  // Stamps start at each simulator's own start time: compare them relative to the first.
+  auto rel = [](const auto& v, size_t k) { return (v[k].header.stamp - v[0].header.stamp).toSec(); };
+  size_t scans_differ = 0;
+  for (size_t k = 0; k < kScans; ++k) {
+    ASSERT_EQ(a.scans[k].ranges, b.scans[k].ranges) << "scan " << k;
+    ASSERT_NEAR(rel(a.scans, k), rel(b.scans, k), 1e-9);
+    scans_differ += a.scans[k].ranges != c.scans[k].ranges;
+  }
+  const size_t n_truth = std::min({a.truth.size(), b.truth.size(), c.truth.size()});
+  const size_t n_odom = std::min({a.odom.size(), b.odom.size(), c.odom.size()});
+  ASSERT_GE(n_odom, kScans);
+  for (size_t k = 0; k < n_truth; ++k) {
+    ASSERT_EQ(a.truth[k].pose.pose.position.x, b.truth[k].pose.pose.position.x) << k;
+    ASSERT_EQ(a.truth[k].pose.pose.orientation.z, b.truth[k].pose.pose.orientation.z) << k;
+    ASSERT_EQ(a.truth[k].pose.pose.position.x, c.truth[k].pose.pose.position.x) << k;
+  }
+  size_t odom_differ = 0;
+  for (size_t k = 0; k < n_odom; ++k) {
+    ASSERT_EQ(a.odom[k].pose.pose.position.x, b.odom[k].pose.pose.position.x) << k;
+    ASSERT_EQ(a.odom[k].pose.pose.position.y, b.odom[k].pose.pose.position.y) << k;
+    odom_differ += a.odom[k].pose.pose.position.x != c.odom[k].pose.pose.position.x;
+  }
+  std::printf("[metrics] scans %zu truth %zu odom %zu; the other seed differs in %zu scans, %zu odom\n",
+              kScans, n_truth, n_odom, scans_differ, odom_differ);
+  EXPECT_EQ(scans_differ, kScans);           // every scan has its own noise
+  EXPECT_GE(odom_differ, n_odom * 9 / 10);   // all but the first messages (the car at rest)
+}
+
+}  // namespace
+}  // namespace racecar_mcl
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "sim_rostest");
+  ros::NodeHandle nh;
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int result = RUN_ALL_TESTS();
+  spinner.stop();
+  ros::shutdown();
+  return result;
+}
