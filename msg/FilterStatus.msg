@@ -1,7 +1,9 @@
 # One localizer update, published on ~status after every processed scan.
 Header header          # stamp: the scan's; frame_id: the map frame
 string result          # updated | stationary (no motion, estimate republished) | correction_rejected
-float64 ess            # effective sample size after the update, in [1, particles]
+float64 ess            # effective sample size of the corrected weights, before resampling, in
+                       # [1, particles]: low when the scan agrees with few particles
+bool resampled         # the particles were resampled after this correction
 uint32 particles       # number of particles
 float64 update_ms      # [ms] wall time of the filter update (motion, sensor model, resampling)
 uint64 updates         # sensor corrections applied since the start

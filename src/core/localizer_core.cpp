@@ -278,6 +278,7 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
   mount_ = mount;
   if (filter_->Correct(measurement_)) {
     r.status = Status::kUpdated;
+    r.ess = filter_->ess();
     r.resampled = filter_->ResampleIfNeeded();
     ++counters_.updates;
   } else {

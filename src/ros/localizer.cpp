@@ -505,7 +505,7 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
   if (r.odometry_jump) {
     ROS_WARN_THROTTLE(5.0, "racecar_mcl: odometry jumped (reset?): motion not applied");
   }
-  Publish(*scan, mount, upside_down, result, update_ms);
+  Publish(*scan, mount, upside_down, result, update_ms, r.ess, r.resampled);
   const double latency_ms = (ros::WallTime::now() - received).toSec() * 1e3;
   std::lock_guard<std::mutex> lock(stats_mutex_);
   latencies_ms_.push_back(latency_ms);
@@ -530,7 +530,8 @@ void Localizer::TakeSnapshot() {
 }
 
 void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
-                        bool upside_down, const char* result, double update_ms) {
+                        bool upside_down, const char* result, double update_ms,
+                        double correction_ess, bool resampled) {
   const PoseEstimate& e = core_->estimate();
   const Pose2 map_to_odom = core_->map_to_odom();
   if (!e.mean.IsFinite() || !e.covariance.allFinite() || !map_to_odom.IsFinite()) {
@@ -585,12 +586,14 @@ void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& 
   inferred.pose = pose.pose.pose;
   inferred_pose_pub_.publish(inferred);
   std_msgs::Float64 ess;
-  ess.data = core_->filter().ess();
+  // The correction's ESS, before resampling: after it, it would read N most of the time.
+  ess.data = std::isfinite(correction_ess) ? correction_ess : core_->filter().ess();
   ess_pub_.publish(ess);
   racecar_mcl::FilterStatus status;
   status.header = pose.header;
   status.result = result;
   status.ess = ess.data;
+  status.resampled = resampled;
   status.particles = static_cast<uint32_t>(core_->filter().size());
   status.update_ms = update_ms;
   status.updates = core_->counters().updates;

@@ -167,6 +167,12 @@ TEST(LocalizerCore, TracksAndComputesMapToOdom) {
     w.Drive(Pose2{0.03, 0.0, step < 50 ? 0.015 : -0.015});
     const UpdateResult r = core.ProcessScan(w.Scan(mount), mount, false, w.odom(), t += 0.05);
     ASSERT_EQ(r.status, UpdateResult::Status::kUpdated) << step << " " << r.message;
+    // The correction's ESS is reported before resampling: in [1, N], and below the
+    // resampling threshold exactly when the filter resampled.
+    ASSERT_GE(r.ess, 1.0 - 1e-9);
+    ASSERT_LE(r.ess, core.filter().size() + 1e-6);
+    const double threshold = core.options().filter.resample_threshold;
+    EXPECT_EQ(r.resampled, threshold >= 1.0 || r.ess < threshold * core.filter().size());
     if (step >= 20) worst = std::max(worst, PositionError(core, w.truth()));
     // map -> odom composed with odom -> base_link is the estimate.
     const Pose2 via = Compose(core.map_to_odom(), w.odom());

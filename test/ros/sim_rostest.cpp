@@ -35,9 +35,9 @@ namespace {
 
 // Convergence as scripts/mcl_report.py defines it: position and heading errors below these for
 // kHold s in a row.
-constexpr double kConvergedXy = 0.10;   // [m]
-constexpr double kConvergedYaw = 0.05;  // [rad]
-constexpr double kHold = 1.0;           // [s]
+constexpr double kConvergedXy = 0.10;     // [m]
+constexpr double kConvergedYaw = 0.05;    // [rad]
+constexpr double kHold = 1.0;             // [s]
 constexpr double kStartupTimeout = 60.0;  // [s] wall: nodes up, map loaded (generous)
 
 Pose2 FromMsg(const geometry_msgs::Pose& p) {
@@ -232,7 +232,9 @@ TEST(SimDeterminism, SameSeedSameRun) {
   std::lock_guard<std::mutex> lock(mutex);
   const Recording &a = rec["a"], &b = rec["b"], &c = rec["c"];
   // Stamps start at each simulator's own start time: compare them relative to the first.
-  auto rel = [](const auto& v, size_t k) { return (v[k].header.stamp - v[0].header.stamp).toSec(); };
+  auto rel = [](const auto& v, size_t k) {
+    return (v[k].header.stamp - v[0].header.stamp).toSec();
+  };
   size_t scans_differ = 0;
   for (size_t k = 0; k < kScans; ++k) {
     ASSERT_EQ(a.scans[k].ranges, b.scans[k].ranges) << "scan " << k;
@@ -253,10 +255,11 @@ TEST(SimDeterminism, SameSeedSameRun) {
     ASSERT_EQ(a.odom[k].pose.pose.position.y, b.odom[k].pose.pose.position.y) << k;
     odom_differ += a.odom[k].pose.pose.position.x != c.odom[k].pose.pose.position.x;
   }
-  std::printf("[metrics] scans %zu truth %zu odom %zu; the other seed differs in %zu scans, %zu odom\n",
-              kScans, n_truth, n_odom, scans_differ, odom_differ);
-  EXPECT_EQ(scans_differ, kScans);           // every scan has its own noise
-  EXPECT_GE(odom_differ, n_odom * 9 / 10);   // all but the first messages (the car at rest)
+  std::printf(
+      "[metrics] scans %zu truth %zu odom %zu; the other seed differs in %zu scans, %zu odom\n",
+      kScans, n_truth, n_odom, scans_differ, odom_differ);
+  EXPECT_EQ(scans_differ, kScans);          // every scan has its own noise
+  EXPECT_GE(odom_differ, n_odom * 9 / 10);  // all but the first messages (the car at rest)
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -87,6 +88,9 @@ struct UpdateResult {
   std::string message;
   bool odometry_jump = false;  ///< the increment was too large and was not applied
   bool resampled = false;
+  /// Effective sample size of the corrected weights before resampling, in [1, particles]
+  /// (kUpdated only, else NaN): how well the cloud explains the scan.
+  double ess = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Not thread-safe by itself: the ROS layer serialises calls (see ros/localizer.h).

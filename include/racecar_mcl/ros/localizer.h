@@ -68,9 +68,10 @@ class Localizer {
   void ApplyPending();
   void Process(const sensor_msgs::LaserScan::ConstPtr& scan, const ros::WallTime& received);
   bool OdometryAt(const ros::Time& stamp, Pose2* odom_pose);
-  /// `result` and `update_ms` (the filter update's wall time) go into ~status.
+  /// `result`, `update_ms` (the filter update's wall time), `correction_ess` (before
+  /// resampling; NaN without a correction) and `resampled` go into ~status and ~ess.
   void Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount, bool upside_down,
-               const char* result, double update_ms);
+               const char* result, double update_ms, double correction_ess, bool resampled);
   /// Copies what the diagnostics timer reports (worker thread).
   void TakeSnapshot();
   void PublishFakeScan(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
