@@ -1,10 +1,10 @@
 // test_feeder: plays a known trajectory on a project map for the localizer's rostests, with no
 // simulator. The car (base_link) drives test_feeder::LoopTrajectory at ~speed on ~map_file; the
 // node publishes what a car would (all on wall time, no /clock):
-//   /scan            sensor_msgs/LaserScan, frame `laser`, ~scan_rate Hz: a UST-10LX-like scan
-//                    (1081 beams over 270 degrees, 0.06 - 10 m) raycast with bresenham from the
-//                    true pose, plus Gaussian range noise (~range_noise, seeded with ~seed); no
-//                    return is +inf (REP 117);
+//   /scan            sensor_msgs/LaserScan, frame `laser`, ~scan_rate Hz: the simulator's
+//                    UST-10LX (sim::LidarSim: 1081 beams over 270 degrees, 0.06 - 10 m, exact
+//                    raycast from the true pose) with Gaussian range noise only (~range_noise,
+//                    seeded with ~seed); no return is +inf (REP 117);
 //   tf odom -> base_link and /odom nav_msgs/Odometry, ~odom_rate Hz: the truth in the odom frame,
 //                    which sits at test_feeder::kMapToOdom in the map (odometry is exact);
 //                    ~publish_odom_tf false leaves the tf out (for ~tf_mode map_to_base);
@@ -24,25 +24,21 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
-#include <Eigen/Core>
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <random>
 #include <string>
 
 #include "feeder_core.h"
 #include "racecar_mcl/core/map_loader.h"
-#include "racecar_mcl/core/raycaster.h"
+#include "racecar_mcl/core/random.h"
+#include "racecar_mcl/sim/lidar_sim.h"
 
 namespace racecar_mcl {
 namespace test_feeder {
 namespace {
 
 constexpr double kMinClearance = 0.4;  // [m] the loop must stay this far from anything not free
-constexpr int kBeams = 1081;
-constexpr double kFieldOfView = 1.5 * kPi;  // 270 degrees
-constexpr float kRangeMin = 0.06f, kRangeMax = 10.0f;
 
 geometry_msgs::Quaternion Yaw(double theta) {
   const YawQuaternion q = QuaternionFromYaw(theta);
@@ -83,7 +79,7 @@ class Feeder {
     pnh.param("duration", duration_, duration_);
     int seed = 42;
     pnh.param("seed", seed, seed);
-    rng_.seed(static_cast<uint32_t>(seed));
+    rng_ = Rng(static_cast<uint64_t>(seed));
     if (!(scan_rate_ > 0.0 && odom_rate_ > 0.0 && scan_latency_ >= 0.0 && range_noise_ >= 0.0)) {
       throw std::invalid_argument(
           "~scan_rate and ~odom_rate must be > 0, ~scan_latency and "
@@ -99,12 +95,12 @@ class Feeder {
                                   " m from an obstacle of " + map_file + " (need " +
                                   std::to_string(kMinClearance) + " m)");
     }
-    RaycasterOptions ro;
-    ro.max_range = kRangeMax;
-    caster_ = MakeRaycaster("bresenham", grid, ro);
-    beams_ = BeamSet::Even(static_cast<float>(-0.5 * kFieldOfView),
-                           static_cast<float>(0.5 * kFieldOfView), kBeams);
-    ranges_.resize(kBeams, 1);
+    // The simulator's UST-10LX with Gaussian range noise only (no dropouts, short or random
+    // readings): the rostests check tracking, not robustness to outliers.
+    sim::LidarSimOptions lidar;
+    lidar.sigma_hit = range_noise_;
+    lidar.p_dropout = lidar.p_short = lidar.p_random = 0.0;
+    lidar_ = std::make_unique<sim::LidarSim>(grid, lidar);
 
     scan_pub_ = nh_.advertise<sensor_msgs::LaserScan>("scan", 10);
     odom_pub_ = nh_.advertise<nav_msgs::Odometry>("odom", 50);
@@ -186,28 +182,20 @@ class Feeder {
 
   void PublishScan(const ros::Time& stamp, double t) {
     const Pose2 laser = Compose(loop_->At(t), Pose2{laser_x_, 0.0, 0.0});
-    Eigen::Matrix3Xf pose(3, 1);
-    pose << static_cast<float>(laser.x), static_cast<float>(laser.y),
-        static_cast<float>(laser.theta);
-    caster_->Cast(pose, beams_, ranges_);
+    const sim::LidarSimOptions& l = lidar_->options();
     sensor_msgs::LaserScan scan;
     scan.header.stamp = stamp;
     scan.header.frame_id = "laser";
-    scan.angle_min = static_cast<float>(-0.5 * kFieldOfView);
-    scan.angle_max = static_cast<float>(0.5 * kFieldOfView);
-    scan.angle_increment = static_cast<float>(kFieldOfView / (kBeams - 1));
-    scan.time_increment = static_cast<float>(1.0 / scan_rate_ / kBeams * (4.0 / 3.0));
+    scan.angle_min = static_cast<float>(l.angle_min());
+    scan.angle_increment = static_cast<float>(l.angle_increment());
+    scan.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
+    // A real UST-10LX sweeps 1440 steps per turn; this one is instantaneous, but the stamps and
+    // increments look like the driver's.
+    scan.time_increment = static_cast<float>(1.0 / scan_rate_ / 1440.0);
     scan.scan_time = static_cast<float>(1.0 / scan_rate_);
-    scan.range_min = kRangeMin;
-    scan.range_max = kRangeMax;
-    scan.ranges.resize(kBeams);
-    std::normal_distribution<float> noise(0.0f, 1.0f);
-    const float sigma = static_cast<float>(range_noise_);
-    for (int b = 0; b < kBeams; ++b) {
-      const float r = ranges_(b, 0);
-      scan.ranges[b] = r >= kRangeMax - 1e-4f ? std::numeric_limits<float>::infinity()
-                                              : std::max(kRangeMin, r + sigma * noise(rng_));
-    }
+    scan.range_min = static_cast<float>(l.range_min);
+    scan.range_max = static_cast<float>(l.range_max);
+    lidar_->Scan(laser, rng_, &scan.ranges);
     scan_pub_.publish(scan);
   }
 
@@ -228,11 +216,9 @@ class Feeder {
   double laser_x_ = 0.25;
   bool publish_odom_tf_ = true, send_initial_pose_ = false;
   double initial_pose_delay_ = 1.0, duration_ = 0.0;
-  std::mt19937 rng_;
+  Rng rng_;
   std::unique_ptr<LoopTrajectory> loop_;
-  std::unique_ptr<Raycaster> caster_;
-  BeamSet beams_;
-  Eigen::MatrixXf ranges_;
+  std::unique_ptr<sim::LidarSim> lidar_;
   ros::Publisher scan_pub_, odom_pub_, truth_pub_, initial_pose_pub_;
   tf2_ros::TransformBroadcaster broadcaster_;
   tf2_ros::StaticTransformBroadcaster static_broadcaster_;
