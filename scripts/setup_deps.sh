@@ -18,6 +18,7 @@ DEBIAN_PACKAGES=(
   rosbash colcon python3-colcon-ros python3-colcon-bash libeigen3-dev libopencv-dev libyaml-cpp-dev libgtest-dev
   rviz xvfb python3-matplotlib python3-numpy python3-yaml tf2-tools python3-diagnostic-msgs
   ros-message-generation ros-message-runtime python3-genmsg python3-gencpp python3-genpy
+  python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-tf2-msgs python3-std-msgs
   cmake g++ make
 )
 # Tools used on top of ROS Noetic's rosdep keys (build tool, formatting, plots, headless RViz).
