@@ -53,6 +53,7 @@ add_library(racecar_mcl_core
   src/core/estimation.cpp
   src/core/particle_filter.cpp
   src/core/localizer_core.cpp
+  src/core/pose_buffer.cpp
 )
 target_include_directories(racecar_mcl_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -75,6 +76,7 @@ target_link_libraries(racecar_mcl_sim PUBLIC racecar_mcl_core)
 # ---------------------------------------------------------------------------------------------
 # ROS glue: parameters, conversions, the localizer; the nodelet and the standalone node.
 add_library(racecar_mcl_ros
+  src/ros/param_read.cpp
   src/ros/params.cpp
   src/ros/conversions.cpp
   src/ros/localizer.cpp
@@ -83,7 +85,7 @@ add_library(racecar_mcl_ros
   src/ros/evaluator.cpp
 )
 target_include_directories(racecar_mcl_ros PUBLIC ${catkin_INCLUDE_DIRS})
-target_link_libraries(racecar_mcl_ros racecar_mcl_core racecar_mcl_sim ${catkin_LIBRARIES})
+target_link_libraries(racecar_mcl_ros racecar_mcl_core racecar_mcl_sim yaml-cpp ${catkin_LIBRARIES})
 add_dependencies(racecar_mcl_ros ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
 target_include_directories(racecar_mcl_ros PUBLIC ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
 add_library(racecar_mcl_nodelets src/ros/nodelets.cpp)
@@ -128,6 +130,7 @@ if(CATKIN_ENABLE_TESTING)
     beam_model
     particle_filter
     localizer_core
+    pose_buffer
   )
   foreach(name ${CORE_TESTS})
     add_executable(${name}_test test/core/${name}_test.cpp)
@@ -163,6 +166,11 @@ if(CATKIN_ENABLE_TESTING)
   add_executable(localizer_rostest test/ros/localizer_rostest.cpp)
   target_include_directories(localizer_rostest PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(localizer_rostest racecar_mcl_core ${catkin_LIBRARIES} GTest::GTest)
+  # Parameter files read without a master (as mcl_replay reads them): a plain gtest.
+  add_executable(params_test test/ros/params_test.cpp)
+  target_link_libraries(params_test racecar_mcl_ros GTest::GTest GTest::Main)
+  target_compile_definitions(params_test PRIVATE MCL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_test(NAME ros.params COMMAND params_test)
   add_executable(sim_rostest test/ros/sim_rostest.cpp)
   target_include_directories(sim_rostest PRIVATE ${catkin_INCLUDE_DIRS}
     ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})

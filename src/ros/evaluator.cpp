@@ -23,6 +23,14 @@ constexpr char kCsvHeader[] =
 
 constexpr size_t kMaxPending = 2000;  // estimates waiting for truth (50 s at 40 Hz)
 
+// Truth and odometry arrive at 40-200 Hz: 30 s kept, never interpolated across 0.1 s.
+PoseBuffer::Options BufferOptions() {
+  PoseBuffer::Options o;
+  o.horizon = 30.0;
+  o.max_gap = 0.1;
+  return o;
+}
+
 bool PoseOf(const geometry_msgs::Pose& msg, Pose2* out) {
   std::string why;
   return ToPose2(msg, out, &why);
@@ -31,7 +39,11 @@ bool PoseOf(const geometry_msgs::Pose& msg, Pose2* out) {
 }  // namespace
 
 Evaluator::Evaluator(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), settings_(LoadEvaluatorSettings(pnh)) {
+    : nh_(nh),
+      pnh_(pnh),
+      settings_(LoadEvaluatorSettings(pnh)),
+      truth_(BufferOptions()),
+      odom_(BufferOptions()) {
   if (!settings_.csv_file.empty()) {
     csv_ = std::fopen(settings_.csv_file.c_str(), "w");
     if (!csv_) throw std::runtime_error("cannot create the CSV file " + settings_.csv_file);
@@ -126,11 +138,10 @@ void Evaluator::Drain() {
     const Pending& p = pending_.front();
     Pose2 truth;
     const auto lookup = truth_.At(p.stamp, &truth);
-    if (lookup == sim::TrajectoryBuffer::Lookup::kNotYet ||
-        lookup == sim::TrajectoryBuffer::Lookup::kEmpty) {
+    if (lookup == PoseBuffer::Lookup::kNotYet || lookup == PoseBuffer::Lookup::kEmpty) {
       return;  // wait for the truth to catch up
     }
-    if (lookup == sim::TrajectoryBuffer::Lookup::kTooOld) {
+    if (lookup == PoseBuffer::Lookup::kTooOld) {
       ++no_truth_;
       ROS_WARN_THROTTLE(5.0,
                         "racecar_mcl evaluator: no ground truth at an estimate's stamp "
@@ -168,7 +179,7 @@ void Evaluator::Emit(const Pending& p, const Pose2& truth,
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
     Pose2 odom{kNaN, kNaN, kNaN};
     Pose2 o;
-    if (odom_.At(p.stamp, &o) == sim::TrajectoryBuffer::Lookup::kOk) odom = o;
+    if (odom_.At(p.stamp, &o) == PoseBuffer::Lookup::kOk) odom = o;
     std::fprintf(csv_,
                  "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
                  "%.6f,%.6f,%.3f,%.0f,%.4f\n",

@@ -20,8 +20,7 @@ namespace ros_glue {
 
 namespace {
 
-constexpr size_t kOdomBufferSize = 400;  // 8 s at 50 Hz
-constexpr double kTimeJumpBack = 1.0;    // [s] a scan this much older than the last: time reset
+constexpr double kTimeJumpBack = 1.0;  // [s] a scan this much older than the last: time reset
 
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
@@ -138,11 +137,11 @@ void Localizer::OnOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   }
   {
     std::lock_guard<std::mutex> lock(odom_mutex_);
-    if (!odom_buffer_.empty() && msg->header.stamp < odom_buffer_.back().first) {
-      odom_buffer_.clear();  // time went backwards (bag loop, simulator reset)
+    const double t = msg->header.stamp.toSec();
+    if (!odom_buffer_.empty() && t < odom_buffer_.newest()) {
+      odom_buffer_.Clear();  // time went backwards (bag loop, simulator reset)
     }
-    odom_buffer_.emplace_back(msg->header.stamp, odom);
-    while (odom_buffer_.size() > kOdomBufferSize) odom_buffer_.pop_front();
+    odom_buffer_.Insert(t, odom);  // a repeated stamp keeps the first message
   }
   // Between scans, advance the published pose with odometry: map->odom (last update) * odom.
   // Only when this topic is the odometry the filter uses (with ~odom_source tf it may be another
@@ -397,29 +396,14 @@ bool Localizer::OdometryAt(const ros::Time& stamp, Pose2* odom_pose) {
                       odom_sub_.getTopic().c_str());
     return false;
   }
-  // Interpolate between the two messages around the stamp; outside the buffer use the nearest
-  // end (at most 0.2 s away).
-  auto it = std::lower_bound(odom_buffer_.begin(), odom_buffer_.end(), stamp,
-                             [](const auto& e, const ros::Time& t) { return e.first < t; });
-  if (it == odom_buffer_.begin() || it == odom_buffer_.end()) {
-    const auto& e = it == odom_buffer_.end() ? odom_buffer_.back() : odom_buffer_.front();
-    if (std::abs((e.first - stamp).toSec()) > 0.2) {
-      ++counters_.odometry_missing;
-      ROS_WARN_THROTTLE(5.0, "racecar_mcl: odometry is %.2f s away from the scan time",
-                        (e.first - stamp).toSec());
-      return false;
-    }
-    *odom_pose = e.second;
-    return true;
-  }
-  const auto& b = *it;
-  const auto& a = *(it - 1);
-  const double span = (b.first - a.first).toSec();
-  const double f = span > 0.0 ? (stamp - a.first).toSec() / span : 1.0;
-  *odom_pose =
-      Pose2{a.second.x + f * (b.second.x - a.second.x), a.second.y + f * (b.second.y - a.second.y),
-            WrapAngle(a.second.theta + f * WrapAngle(b.second.theta - a.second.theta))};
-  return true;
+  // Between the two messages around the stamp; the nearest one up to 0.2 s outside them.
+  const double t = stamp.toSec();
+  if (odom_buffer_.At(t, odom_pose) == PoseBuffer::Lookup::kOk) return true;
+  ++counters_.odometry_missing;
+  const double away =
+      t > odom_buffer_.newest() ? t - odom_buffer_.newest() : odom_buffer_.oldest() - t;
+  ROS_WARN_THROTTLE(5.0, "racecar_mcl: odometry is %.2f s away from the scan time", away);
+  return false;
 }
 
 void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
@@ -433,7 +417,7 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
     tf_buffer_.clear();
     {
       std::lock_guard<std::mutex> lock(odom_mutex_);
-      odom_buffer_.clear();
+      odom_buffer_.Clear();
     }
     core_->ResetTime();
     last_tf_stamp_ = ros::Time();

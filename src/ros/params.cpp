@@ -42,15 +42,19 @@ E FromName(const std::string& text, const std::string& what, Names<E> names) {
 
 /// Reads an enum parameter by name.
 template <class E>
-void ReadEnum(const ros::NodeHandle& pnh, const std::string& name, E* value, Names<E> names) {
+void ReadEnum(const ParamSource& pnh, const std::string& name, E* value, Names<E> names) {
   std::string text = NameOf(*value, names);
   Read(pnh, name, &text);
-  *value = FromName(text, "parameter ~" + name, names);
+  *value = FromName(text, "parameter " + pnh.Describe(name), names);
 }
 
 }  // namespace
 
 void LoadParameters(const ros::NodeHandle& pnh, LocalizerOptions* core, RosSettings* r) {
+  LoadParameters(NodeHandleParams(pnh), core, r);
+}
+
+void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings* r) {
   Read(pnh, "map_frame", &r->map_frame);
   Read(pnh, "odom_frame", &r->odom_frame);
   Read(pnh, "base_frame", &r->base_frame);

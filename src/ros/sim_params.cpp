@@ -33,6 +33,10 @@ void RequireNonNegative(double v, const char* name) {
 }  // namespace
 
 SimulatorSettings LoadSimulatorSettings(const ros::NodeHandle& pnh) {
+  return LoadSimulatorSettings(NodeHandleParams(pnh));
+}
+
+SimulatorSettings LoadSimulatorSettings(const ParamSource& pnh) {
   SimulatorSettings s;
   sim::SimulationOptions& o = s.sim;
   Read(pnh, "map_file", &s.map_file);
@@ -115,6 +119,10 @@ SimulatorSettings LoadSimulatorSettings(const ros::NodeHandle& pnh) {
 }
 
 EvaluatorSettings LoadEvaluatorSettings(const ros::NodeHandle& pnh) {
+  return LoadEvaluatorSettings(NodeHandleParams(pnh));
+}
+
+EvaluatorSettings LoadEvaluatorSettings(const ParamSource& pnh) {
   EvaluatorSettings s;
   Read(pnh, "estimate_topic", &s.estimate_topic);
   Read(pnh, "status_topic", &s.status_topic);

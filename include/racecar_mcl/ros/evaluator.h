@@ -20,6 +20,7 @@
 #include <deque>
 #include <map>
 
+#include "racecar_mcl/core/pose_buffer.h"
 #include "racecar_mcl/ros/sim_params.h"
 #include "racecar_mcl/sim/pose_error.h"
 
@@ -58,8 +59,8 @@ class Evaluator {
   ros::Publisher error_pub_, ready_pub_;
   ros::WallTimer ready_timer_;
   std::FILE* csv_ = nullptr;
-  sim::TrajectoryBuffer truth_{30.0, 0.1};
-  sim::TrajectoryBuffer odom_{30.0, 0.1};
+  PoseBuffer truth_;
+  PoseBuffer odom_;
   std::deque<Pending> pending_;
   std::map<double, racecar_mcl::FilterStatus> statuses_;  // by stamp, recent ones only
   double t0_ = std::numeric_limits<double>::quiet_NaN();

@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "racecar_mcl/core/localizer_core.h"
+#include "racecar_mcl/core/pose_buffer.h"
 #include "racecar_mcl/ros/params.h"
 
 namespace racecar_mcl {
@@ -126,7 +127,7 @@ class Localizer {
 
   // Odometry buffer (stamp, pose in odom) for ~odom_source topic.
   std::mutex odom_mutex_;
-  std::deque<std::pair<ros::Time, Pose2>> odom_buffer_;
+  PoseBuffer odom_buffer_{OdometryBufferOptions()};
 
   // What callbacks read back.
   std::mutex output_mutex_;

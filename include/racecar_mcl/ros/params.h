@@ -7,6 +7,7 @@
 
 #include "racecar_mcl/MCLConfig.h"
 #include "racecar_mcl/core/localizer_core.h"
+#include "racecar_mcl/ros/param_read.h"
 
 namespace racecar_mcl {
 namespace ros_glue {
@@ -52,6 +53,8 @@ struct RosSettings {
 /// Throws std::invalid_argument naming the parameter for a wrong type or an unknown enum value
 /// (range checks are the options' own Validate()).
 void LoadParameters(const ros::NodeHandle& pnh, LocalizerOptions* core, RosSettings* ros);
+/// The same from any source: mcl_replay reads the cfg/*.yaml files with YamlParams.
+void LoadParameters(const ParamSource& params, LocalizerOptions* core, RosSettings* ros);
 
 /// The dynamic_reconfigure values (cfg/MCL.cfg) over `core`. The four mixture weights are
 /// normalised to sum 1 (a slider cannot keep them summing to 1). Throws std::invalid_argument

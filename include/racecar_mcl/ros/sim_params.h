@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/ros/param_read.h"
 #include "racecar_mcl/sim/simulation.h"
 
 namespace racecar_mcl {
@@ -55,6 +56,7 @@ struct SimulatorSettings {
 ///     initial_cov_aa
 /// Throws std::invalid_argument naming the parameter (wrong type, bad choice, out of range).
 SimulatorSettings LoadSimulatorSettings(const ros::NodeHandle& pnh);
+SimulatorSettings LoadSimulatorSettings(const ParamSource& params);
 
 struct EvaluatorSettings {
   std::string estimate_topic = "/particle_filter/pose";  ///< PoseWithCovarianceStamped
@@ -73,6 +75,7 @@ struct EvaluatorSettings {
 /// Private parameters: estimate_topic, status_topic, ground_truth_topic, odom_topic,
 /// error_topic, csv_file, duration, status_wait. Throws std::invalid_argument.
 EvaluatorSettings LoadEvaluatorSettings(const ros::NodeHandle& pnh);
+EvaluatorSettings LoadEvaluatorSettings(const ParamSource& params);
 
 }  // namespace ros_glue
 }  // namespace racecar_mcl

@@ -1,0 +1,88 @@
+// The parameter loaders on the project's parameter files, read as mcl_replay reads them
+// (YamlParams: no ROS master), and the type rules of YamlParams and LayeredParams.
+#include "racecar_mcl/ros/params.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "racecar_mcl/ros/param_read.h"
+
+namespace racecar_mcl {
+namespace ros_glue {
+namespace {
+
+const std::string kCfg = std::string(MCL_SOURCE_DIR) + "/cfg/";
+
+TEST(Params, LoadsTheSimulationFile) {
+  LocalizerOptions core;
+  RosSettings ros;
+  const YamlParams file(kCfg + "sim.yaml");
+  const YamlParams map = YamlParams::FromText("map_file: \"/maps/a b.yaml\"", "overrides");
+  LoadParameters(LayeredParams(map, file), &core, &ros);
+  EXPECT_EQ(core.filter.particles, 4000);
+  EXPECT_DOUBLE_EQ(core.motion.alpha1, 0.1);  // sim.yaml's, not the default 0.2
+  EXPECT_DOUBLE_EQ(core.beam.sigma_hit, 0.1);
+  EXPECT_EQ(core.raycaster_method, "lut");
+  EXPECT_EQ(ros.odom_source, "tf");
+  EXPECT_EQ(ros.map_file, "/maps/a b.yaml");
+}
+
+TEST(Params, LoadsTheCarFile) {
+  LocalizerOptions core;
+  RosSettings ros;
+  const YamlParams file(kCfg + "car.yaml");
+  const YamlParams map = YamlParams::FromText("map_file: /m.yaml", "overrides");
+  LoadParameters(LayeredParams(map, file), &core, &ros);
+  EXPECT_EQ(ros.odom_source, "topic");
+  EXPECT_DOUBLE_EQ(core.motion.alpha1, 0.2);
+}
+
+TEST(Params, OverridesWinAndNamesTheirSource) {
+  const YamlParams file(kCfg + "sim.yaml");
+  const YamlParams top = YamlParams::FromText("particles: 1000\nmap_file: /m.yaml", "cli");
+  LocalizerOptions core;
+  RosSettings ros;
+  LoadParameters(LayeredParams(top, file), &core, &ros);
+  EXPECT_EQ(core.filter.particles, 1000);
+
+  const YamlParams bad = YamlParams::FromText("particles: many\nmap_file: /m.yaml", "cli");
+  try {
+    LoadParameters(LayeredParams(bad, file), &core, &ros);
+    FAIL() << "a non-numeric particle count was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("particles in cli"), std::string::npos) << e.what();
+  }
+  const YamlParams choice = YamlParams::FromText("raycaster: fast\nmap_file: /m.yaml", "cli");
+  EXPECT_THROW(LoadParameters(LayeredParams(choice, file), &core, &ros), std::invalid_argument);
+}
+
+TEST(YamlParams, FollowsYamlTypes) {
+  const YamlParams p = YamlParams::FromText(
+      "i: 4000\nd: 0.5\nb: true\ns: lut\nq: \"4000\"\nl: [a, b]\nn: ~\n", "text");
+  int i = 0;
+  double d = 0.0;
+  bool b = false;
+  std::string s;
+  std::vector<std::string> l;
+  EXPECT_TRUE(p.Get("i", &i) && i == 4000);
+  EXPECT_TRUE(p.Get("i", &d) && d == 4000.0);  // an integer reads as a double, like roscpp
+  EXPECT_FALSE(p.Get("d", &i));                // but not the other way round
+  EXPECT_TRUE(p.Get("b", &b) && b);
+  EXPECT_FALSE(p.Get("b", &s));  // true is a bool, not the string "true"
+  EXPECT_FALSE(p.Get("i", &s));
+  EXPECT_TRUE(p.Get("s", &s) && s == "lut");
+  EXPECT_TRUE(p.Get("q", &s) && s == "4000");  // quoted: a string
+  EXPECT_FALSE(p.Get("q", &i));
+  EXPECT_TRUE(p.Get("l", &l) && l.size() == 2 && l[1] == "b");
+  EXPECT_FALSE(p.Has("n"));  // null is absent
+  EXPECT_FALSE(p.Has("missing"));
+  EXPECT_THROW(YamlParams("/nonexistent.yaml"), std::runtime_error);
+  EXPECT_THROW(YamlParams::FromText("[1, 2]", "a list"), std::runtime_error);
+  EXPECT_THROW(YamlParams::FromText("a: [", "broken"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace ros_glue
+}  // namespace racecar_mcl
