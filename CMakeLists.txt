@@ -69,6 +69,7 @@ add_library(racecar_mcl_sim
   src/sim/lidar_sim.cpp
   src/sim/simulation.cpp
   src/sim/pose_error.cpp
+  src/sim/metrics.cpp
 )
 target_link_libraries(racecar_mcl_sim PUBLIC racecar_mcl_core)
 # --- end of simulator core -------------------------------------------------------------------
@@ -140,7 +141,7 @@ if(CATKIN_ENABLE_TESTING)
     add_test(NAME core.${name} COMMAND ${name}_test)
   endforeach()
   # --- simulator tests (test/sim/, issue #5) --------------------------------------------------
-  set(SIM_TESTS vehicle pure_pursuit odometry_noise lidar_sim simulation pose_error)
+  set(SIM_TESTS vehicle pure_pursuit odometry_noise lidar_sim simulation pose_error metrics)
   foreach(name ${SIM_TESTS})
     add_executable(sim_${name}_test test/sim/${name}_test.cpp)
     target_link_libraries(sim_${name}_test racecar_mcl_sim GTest::GTest GTest::Main)
