@@ -16,7 +16,7 @@ if(MCL_NATIVE)
 endif()
 
 set(ROS_COMPONENTS roscpp nodelet pluginlib tf2 tf2_ros sensor_msgs nav_msgs geometry_msgs
-  std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs rosgraph_msgs)
+  std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs rosgraph_msgs rosbag)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
 add_message_files(FILES PoseError.msg FilterStatus.msg)
 generate_messages(DEPENDENCIES std_msgs)
@@ -84,6 +84,8 @@ add_library(racecar_mcl_ros
   src/ros/sim_params.cpp
   src/ros/simulator.cpp
   src/ros/evaluator.cpp
+  src/ros/bag_replay.cpp
+  src/ros/sim_bag.cpp
 )
 target_include_directories(racecar_mcl_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(racecar_mcl_ros racecar_mcl_core racecar_mcl_sim yaml-cpp ${catkin_LIBRARIES})
@@ -100,6 +102,10 @@ add_executable(raycast_bench src/tools/raycast_bench.cpp src/tools/bench_util.cp
 target_link_libraries(raycast_bench racecar_mcl_core)
 add_executable(mcl_bench src/tools/mcl_bench.cpp src/tools/bench_util.cpp)
 target_link_libraries(mcl_bench racecar_mcl_core)
+add_executable(mcl_replay src/tools/mcl_replay.cpp src/tools/bench_util.cpp)
+target_link_libraries(mcl_replay racecar_mcl_ros)
+add_executable(sim_to_bag src/tools/sim_to_bag.cpp src/tools/bench_util.cpp)
+target_link_libraries(sim_to_bag racecar_mcl_ros)
 add_executable(latency_bench src/tools/latency_bench.cpp src/tools/bench_util.cpp)
 target_link_libraries(latency_bench racecar_mcl_ros racecar_mcl_sim)
 
@@ -107,7 +113,7 @@ install(TARGETS racecar_mcl_core racecar_mcl_sim racecar_mcl_ros racecar_mcl_nod
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS raycast_bench mcl_bench latency_bench localizer_node
+install(TARGETS raycast_bench mcl_bench mcl_replay sim_to_bag latency_bench localizer_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/racecar_mcl/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -172,6 +178,13 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(params_test racecar_mcl_ros GTest::GTest GTest::Main)
   target_compile_definitions(params_test PRIVATE MCL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_test(NAME ros.params COMMAND params_test)
+  add_executable(bag_replay_test test/ros/bag_replay_test.cpp)
+  target_link_libraries(bag_replay_test racecar_mcl_ros GTest::GTest GTest::Main)
+  target_compile_definitions(bag_replay_test PRIVATE MCL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  add_test(NAME ros.bag_replay COMMAND bag_replay_test)
+  add_test(NAME scripts.replay
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/scripts/replay_test.py
+      $<TARGET_FILE:sim_to_bag> $<TARGET_FILE:mcl_replay>)
   add_executable(sim_rostest test/ros/sim_rostest.cpp)
   target_include_directories(sim_rostest PRIVATE ${catkin_INCLUDE_DIRS}
     ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})

@@ -25,6 +25,7 @@
   <depend>dynamic_reconfigure</depend>
   <depend>tf2_msgs</depend>
   <depend>rosgraph_msgs</depend>
+  <depend>rosbag</depend>
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>yaml-cpp</depend>

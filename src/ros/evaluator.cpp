@@ -14,13 +14,6 @@ namespace racecar_mcl {
 namespace ros_glue {
 namespace {
 
-// One row per estimate. t: s since the initial pose; stamp: the scan's ROS time [s];
-// gt_*, est_*: map frame [m, m, rad]; odom_*: odometry (odom frame) at the stamp; err_*:
-// estimate minus truth (sim::PoseError); ess, particles, update_ms: the filter's status.
-constexpr char kCsvHeader[] =
-    "t,stamp,gt_x,gt_y,gt_theta,est_x,est_y,est_theta,odom_x,odom_y,odom_theta,err_x,err_y,"
-    "err_theta,err_xy,along_track,cross_track,ess,particles,update_ms\n";
-
 constexpr size_t kMaxPending = 2000;  // estimates waiting for truth (50 s at 40 Hz)
 
 // Truth and odometry arrive at 40-200 Hz: 30 s kept, never interpolated across 0.1 s.
@@ -47,7 +40,7 @@ Evaluator::Evaluator(ros::NodeHandle nh, ros::NodeHandle pnh)
   if (!settings_.csv_file.empty()) {
     csv_ = std::fopen(settings_.csv_file.c_str(), "w");
     if (!csv_) throw std::runtime_error("cannot create the CSV file " + settings_.csv_file);
-    std::fputs(kCsvHeader, csv_);
+    std::fputs(sim::EvaluationCsvHeader(), csv_);
     std::fflush(csv_);
   }
   error_pub_ = nh_.advertise<racecar_mcl::PoseError>(settings_.error_topic, 50);
@@ -177,17 +170,18 @@ void Evaluator::Emit(const Pending& p, const Pose2& truth,
   const double t = p.stamp - t0_;
   if (csv_) {
     constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-    Pose2 odom{kNaN, kNaN, kNaN};
+    sim::EvaluationRow row;
+    row.t = t;
+    row.stamp = p.stamp;
+    row.truth = truth;
+    row.estimate = p.estimate;
+    row.odom = Pose2{kNaN, kNaN, kNaN};
     Pose2 o;
-    if (odom_.At(p.stamp, &o) == PoseBuffer::Lookup::kOk) odom = o;
-    std::fprintf(csv_,
-                 "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-                 "%.6f,%.6f,%.3f,%.0f,%.4f\n",
-                 t, p.stamp, truth.x, truth.y, truth.theta, p.estimate.x, p.estimate.y,
-                 p.estimate.theta, odom.x, odom.y, odom.theta, e.x, e.y, e.theta, e.distance,
-                 e.along_track, e.cross_track, status ? status->ess : kNaN,
-                 status ? static_cast<double>(status->particles) : kNaN,
-                 status ? status->update_ms : kNaN);
+    if (odom_.At(p.stamp, &o) == PoseBuffer::Lookup::kOk) row.odom = o;
+    row.ess = status ? status->ess : kNaN;
+    row.particles = status ? static_cast<double>(status->particles) : kNaN;
+    row.update_ms = status ? status->update_ms : kNaN;
+    std::fputs(sim::FormatEvaluationRow(row).c_str(), csv_);
     if (rows_ % 40 == 0) std::fflush(csv_);
   }
   if (settings_.duration > 0.0 && t >= settings_.duration) {

@@ -1,6 +1,7 @@
 #include "racecar_mcl/sim/pose_error.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace racecar_mcl {
 namespace sim {
@@ -15,6 +16,27 @@ PoseError ComputePoseError(const Pose2& truth, const Pose2& estimate) {
   e.along_track = c * e.x + s * e.y;
   e.cross_track = -s * e.x + c * e.y;
   return e;
+}
+
+const char* EvaluationCsvHeader() {
+  return "t,stamp,gt_x,gt_y,gt_theta,est_x,est_y,est_theta,odom_x,odom_y,odom_theta,err_x,err_y,"
+         "err_theta,err_xy,along_track,cross_track,ess,particles,update_ms\n";
+}
+
+std::string FormatEvaluationRow(const EvaluationRow& r) {
+  PoseError e = ComputePoseError(r.truth, r.estimate);
+  if (!r.truth.IsFinite()) {
+    const double nan = std::nan("");
+    e = PoseError{nan, nan, nan, nan, nan, nan};
+  }
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
+                "%.6f,%.3f,%.0f,%.4f\n",
+                r.t, r.stamp, r.truth.x, r.truth.y, r.truth.theta, r.estimate.x, r.estimate.y,
+                r.estimate.theta, r.odom.x, r.odom.y, r.odom.theta, e.x, e.y, e.theta, e.distance,
+                e.along_track, e.cross_track, r.ess, r.particles, r.update_ms);
+  return buf;
 }
 
 }  // namespace sim

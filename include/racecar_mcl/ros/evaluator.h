@@ -1,6 +1,6 @@
 // The evaluator: compares the localizer's estimates with the simulator's ground truth at the
 // estimates' stamps, publishes racecar_mcl/PoseError per estimate and logs a CSV row per
-// estimate (columns: see kCsvHeader in evaluator.cpp, read by scripts/mcl_report.py).
+// estimate (sim::EvaluationCsvHeader(), read by scripts/mcl_report.py).
 //
 // In:  ~estimate_topic (PoseWithCovarianceStamped), ~status_topic (racecar_mcl/FilterStatus),
 //      ~ground_truth_topic and ~odom_topic (nav_msgs/Odometry), /initialpose (time zero of

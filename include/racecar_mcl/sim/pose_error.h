@@ -2,6 +2,8 @@
 // PoseBuffer, core/pose_buffer.h). ROS-free; used by the evaluator, mcl_replay and the rostests.
 #pragma once
 
+#include <string>
+
 #include "racecar_mcl/core/pose2.h"
 
 namespace racecar_mcl {
@@ -21,6 +23,25 @@ struct PoseError {
 
 /// Both poses in the same (map) frame [m, rad].
 PoseError ComputePoseError(const Pose2& truth, const Pose2& estimate);
+
+/// One row of the evaluation CSV that the evaluator and mcl_replay write and
+/// scripts/mcl_report.py reads. NaN marks an unknown value (no truth, no odometry, no status).
+struct EvaluationRow {
+  double t = 0.0;      ///< [s] since the initial pose
+  double stamp = 0.0;  ///< [s] the scan's time
+  Pose2 truth;         ///< base_link in map (ground truth or reference)
+  Pose2 estimate;      ///< base_link in map
+  Pose2 odom;          ///< base_link in odom
+  double ess = 0.0;
+  double particles = 0.0;
+  double update_ms = 0.0;  ///< [ms] filter update, wall time
+};
+
+/// "t,stamp,gt_x,gt_y,gt_theta,est_x,est_y,est_theta,odom_x,odom_y,odom_theta,err_x,err_y,
+/// err_theta,err_xy,along_track,cross_track,ess,particles,update_ms" and a newline.
+const char* EvaluationCsvHeader();
+/// The row with its errors (ComputePoseError; NaN without truth) and a newline.
+std::string FormatEvaluationRow(const EvaluationRow& row);
 
 }  // namespace sim
 }  // namespace racecar_mcl

@@ -1,0 +1,100 @@
+#include "racecar_mcl/ros/sim_bag.h"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/LaserScan.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <stdexcept>
+
+#include "racecar_mcl/ros/conversions.h"
+
+namespace racecar_mcl {
+namespace ros_glue {
+
+long WriteSimulationBag(sim::Simulation* sim, const std::string& path,
+                        const SimBagOptions& options) {
+  rosbag::Bag bag;
+  try {
+    bag.open(path, rosbag::bagmode::Write);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write the bag " + path + ": " + e.what());
+  }
+  const int rate = sim->options().step_rate;
+  const ros::Time start(options.start_time);
+  auto stamp_of = [&](int64_t tick) {
+    return start + ros::Duration().fromNSec(tick * 1000000000LL / rate);
+  };
+  const int64_t ticks = static_cast<int64_t>(options.duration * rate);
+  const long expected_scans = static_cast<long>(ticks / (rate / sim->options().scan_rate)) + 1;
+  const long expected_odom = static_cast<long>(ticks / (rate / sim->options().odom_rate)) + 1;
+  auto every = [](long total, int count) {
+    return count > 0 ? std::max(2L, total / (count + 1)) : 0L;
+  };
+  const long repeat_every = every(expected_scans, options.repeated_scan_stamps);
+  const long backward_every = every(expected_odom, options.backward_odometry);
+
+  tf2_msgs::TFMessage mount;
+  geometry_msgs::TransformStamped t;
+  t.header.stamp = start;
+  t.header.frame_id = "base_link";
+  t.child_frame_id = "laser";
+  t.transform = ToTransformMsg(sim->options().laser_mount);
+  mount.transforms.push_back(t);
+  bag.write("/tf_static", start, mount);
+
+  const sim::LidarSimOptions& l = sim->options().lidar;
+  long scans = 0, odoms = 0, repeated = 0, backward = 0;
+  ros::Time last_scan_stamp;
+  for (int64_t tick = 0; tick <= ticks; ++tick) {
+    if (tick > 0) sim->Step();
+    const ros::Time stamp = stamp_of(tick);
+    if (sim->odom_due()) {
+      nav_msgs::Odometry odom;
+      odom.header.stamp = stamp;
+      if (backward_every > 0 && odoms > 0 && odoms % backward_every == 0 &&
+          backward < options.backward_odometry) {
+        odom.header.stamp = stamp - ros::Duration(0.5);
+        ++backward;
+      }
+      odom.header.frame_id = "odom";
+      odom.child_frame_id = "base_link";
+      odom.pose.pose = ToPoseMsg(sim->odom_pose());
+      odom.twist.twist.linear.x = sim->odom_speed();
+      odom.twist.twist.angular.z = sim->odom_yaw_rate();
+      bag.write("/odom", stamp, odom);
+      ++odoms;
+    }
+    if (sim->scan_due()) {
+      sensor_msgs::LaserScan scan;
+      scan.header.stamp = stamp;
+      if (repeat_every > 0 && scans > 0 && scans % repeat_every == 0 &&
+          repeated < options.repeated_scan_stamps) {
+        scan.header.stamp = last_scan_stamp;
+        ++repeated;
+      }
+      last_scan_stamp = scan.header.stamp;
+      scan.header.frame_id = "laser";
+      scan.angle_min = static_cast<float>(l.angle_min());
+      scan.angle_increment = static_cast<float>(l.angle_increment());
+      scan.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
+      scan.scan_time = 1.0f / sim->options().scan_rate;
+      scan.range_min = static_cast<float>(l.range_min);
+      scan.range_max = static_cast<float>(l.range_max);
+      scan.ranges = sim->scan();
+      bag.write("/scan", stamp, scan);
+      geometry_msgs::PoseStamped ref;
+      ref.header.stamp = stamp;
+      ref.header.frame_id = "map";
+      ref.pose = ToPoseMsg(sim->truth());
+      bag.write("/reference", stamp, ref);
+      ++scans;
+    }
+  }
+  bag.close();
+  return scans;
+}
+
+}  // namespace ros_glue
+}  // namespace racecar_mcl

@@ -1,0 +1,177 @@
+// mcl_replay: the localizer's core over a recorded bag, as fast as possible, no ROS master.
+//
+//   mcl_replay --bag run.bag --map maps/basement.yaml [--params cfg/sim.yaml]
+//              [--scan-topic /scan] [--odom-topic /odom] [--odom-source tf|topic]
+//              [--initial-pose x,y,theta | --global] [--reference /reference | poses.tum]
+//              [--laser-pose x,y,yaw] [--set '{particles: 1000, threads: 1}'] [--out DIR]
+//              [--quiet]
+//
+// The parameters are the node's (cfg/*.yaml, read with the node's loader); --set overrides
+// them (a yaml mapping), --map sets map_file. Without --initial-pose / --global the first
+// reference pose starts the filter (with the file's initial_cov_*).
+// Writes to DIR (default results/replay): estimates.csv (the evaluator's columns, for
+// scripts/mcl_report.py), estimate.tum and, with a reference, reference.tum and metrics.json
+// (definitions of scripts/mcl_report.py). Prints a summary and one JSON line.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <string>
+
+#include "bench_util.h"
+#include "racecar_mcl/ros/bag_replay.h"
+#include "racecar_mcl/ros/param_read.h"
+#include "racecar_mcl/ros/params.h"
+#include "racecar_mcl/sim/metrics.h"
+#include "racecar_mcl/sim/pose_error.h"
+
+namespace racecar_mcl {
+namespace {
+
+using bench::Flags;
+
+Pose2 ParsePose(const std::string& text, const char* flag) {
+  const auto v = bench::Split(text);
+  if (v.size() != 3) throw std::invalid_argument(std::string(flag) + " needs x,y,theta");
+  Pose2 p{std::stod(v[0]), std::stod(v[1]), std::stod(v[2])};
+  if (!p.IsFinite()) throw std::invalid_argument(std::string(flag) + " must be finite");
+  return p;
+}
+
+void WriteTum(const std::string& path, const std::vector<std::pair<double, Pose2>>& poses) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path);
+  for (const auto& [t, p] : poses) {
+    const YawQuaternion q = QuaternionFromYaw(p.theta);
+    std::fprintf(f, "%.6f %.6f %.6f 0 %.9f %.9f %.9f %.9f\n", t, p.x, p.y, q.x, q.y, q.z, q.w);
+  }
+  std::fclose(f);
+}
+
+void Progress(long done, long total) {
+  const int width = 30;
+  const int filled = total > 0 ? static_cast<int>(width * done / total) : width;
+  std::fprintf(stderr, "\r  [%s%s] %3ld%% %ld/%ld scans", std::string(filled, '#').c_str(),
+               std::string(width - filled, ' ').c_str(), total > 0 ? 100 * done / total : 100, done,
+               total);
+  if (done >= total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+int Run(int argc, char** argv) {
+  const Flags flags(argc, argv);
+  flags.Check({"bag", "map", "params", "scan-topic", "odom-topic", "odom-source", "initial-pose",
+               "global", "reference", "laser-pose", "set", "out", "quiet"});
+  if (!flags.Has("bag") || !flags.Has("map")) {
+    throw std::invalid_argument("--bag and --map are required (see the header of mcl_replay.cpp)");
+  }
+  // Parameters: --set over the command line's map/odometry choices over the file.
+  std::string cli = "map_file: \"" + flags.Get("map", "") + "\"\nmap_source: file\n";
+  if (flags.Has("odom-source")) cli += "odom_source: " + flags.Get("odom-source", "") + "\n";
+  const ros_glue::YamlParams file = flags.Has("params")
+                                        ? ros_glue::YamlParams(flags.Get("params", ""))
+                                        : ros_glue::YamlParams::FromText("", "the defaults");
+  const ros_glue::YamlParams set = ros_glue::YamlParams::FromText(flags.Get("set", ""), "--set");
+  const ros_glue::YamlParams command = ros_glue::YamlParams::FromText(cli, "the command line");
+  const ros_glue::LayeredParams lower(command, file);
+  LocalizerOptions core;
+  ros_glue::RosSettings ros;
+  ros_glue::LoadParameters(ros_glue::LayeredParams(set, lower), &core, &ros);
+
+  ros_glue::ReplayOptions o;
+  o.bag = flags.Get("bag", "");
+  o.scan_topic = flags.Get("scan-topic", o.scan_topic);
+  o.odom_topic = flags.Get("odom-topic", o.odom_topic);
+  o.reference = flags.Get("reference", "");
+  o.global = flags.Has("global");
+  if (flags.Has("initial-pose"))
+    o.initial_pose = ParsePose(flags.Get("initial-pose", ""), "--initial-pose");
+  if (flags.Has("laser-pose"))
+    o.laser_pose = ParsePose(flags.Get("laser-pose", ""), "--laser-pose");
+  const std::string out = flags.Get("out", "results/replay");
+  ::mkdir(out.c_str(), 0755);
+
+  ros_glue::BagReplay replay(core, ros, o);
+  const bool bar = !flags.Has("quiet") && ::isatty(STDERR_FILENO);
+  replay.Run(bar ? Progress : std::function<void(long, long)>());
+
+  // Outputs.
+  const auto& rows = replay.rows();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::ofstream csv(out + "/estimates.csv");
+  if (!csv) throw std::runtime_error("cannot write " + out + "/estimates.csv");
+  csv << sim::EvaluationCsvHeader();
+  std::vector<std::pair<double, Pose2>> est, ref;
+  for (const ros_glue::ReplayRow& r : rows) {
+    sim::EvaluationRow e;
+    e.t = r.stamp - rows.front().stamp;
+    e.stamp = r.stamp;
+    e.truth = r.has_reference ? r.reference : Pose2{nan, nan, nan};
+    e.estimate = r.estimate;
+    e.odom = r.odom;
+    e.ess = r.ess;
+    e.particles = r.particles;
+    e.update_ms = r.update_ms;
+    csv << sim::FormatEvaluationRow(e);
+    est.emplace_back(r.stamp, r.estimate);
+    if (r.has_reference) ref.emplace_back(r.stamp, r.reference);
+  }
+  WriteTum(out + "/estimate.tum", est);
+  const ros_glue::ReplayCounters& c = replay.counters();
+  const double rate = c.wall_s > 0.0 ? c.scans / c.wall_s : 0.0;
+  bench::JsonLine json;
+  json.Add("tool", "mcl_replay")
+      .Add("bag", o.bag)
+      .Add("particles", core.filter.particles)
+      .Add("beams", core.scan.max_beams)
+      .Add("raycaster", core.raycaster_method)
+      .Add("scans", int64_t{c.scans})
+      .Add("processed", int64_t{c.processed})
+      .Add("corrections", int64_t{c.corrections})
+      .Add("stamps_out_of_order", int64_t{c.stamps_out_of_order})
+      .Add("scans_rejected", int64_t{c.scans_rejected})
+      .Add("no_odometry", int64_t{c.no_odometry})
+      .Add("no_laser_transform", int64_t{c.no_laser_transform})
+      .Add("odom_rejected", int64_t{c.odom_rejected})
+      .Add("wall_s", c.wall_s)
+      .Add("scans_per_s", rate);
+  std::printf(
+      "mcl_replay: %ld scans in %.2f s (%.0f scans/s): %ld estimates (%ld corrections); "
+      "dropped: %ld stamps out of order, %ld rejected, %ld without odometry, %ld "
+      "without a laser transform; %ld odometry messages refused\n",
+      c.scans, c.wall_s, rate, c.processed, c.corrections, c.stamps_out_of_order, c.scans_rejected,
+      c.no_odometry, c.no_laser_transform, c.odom_rejected);
+  if (!ref.empty()) {
+    WriteTum(out + "/reference.tum", ref);
+    const sim::Metrics m = sim::ComputeMetrics(replay.ErrorSamples(), sim::MetricsOptions());
+    std::ofstream(out + "/metrics.json") << sim::ToJson(m) << "\n";
+    std::printf(
+        "mcl_replay: against %s (%ld estimates without one): RMSE %.3f m, p95 %.3f m, "
+        "max %.3f m, mean |yaw| %.2f deg, converged %s, update p50 %.2f ms, p99 %.2f "
+        "ms\n",
+        o.reference.c_str(), c.reference_missing, m.rmse_xy_m, m.p95_xy_m, m.max_xy_m,
+        m.mean_abs_yaw_rad * 180.0 / kPi,
+        m.converged ? (std::to_string(m.converge_s) + " s").c_str() : "never", m.update_ms_p50,
+        m.update_ms_p99);
+    json.Add("rmse_xy_m", m.rmse_xy_m)
+        .Add("p95_xy_m", m.p95_xy_m)
+        .Add("max_xy_m", m.max_xy_m)
+        .Add("mean_abs_yaw_rad", m.mean_abs_yaw_rad)
+        .Add("converge_s", m.converge_s);
+  }
+  std::printf("mcl_replay: wrote %s/estimates.csv, estimate.tum%s\n", out.c_str(),
+              ref.empty() ? "" : ", reference.tum, metrics.json");
+  std::printf("%s\n", json.str().c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace racecar_mcl
+
+int main(int argc, char** argv) {
+  return racecar_mcl::bench::Main("mcl_replay", racecar_mcl::Run, argc, argv);
+}
