@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -43,6 +44,9 @@ const std::string& FaultyBag() {
     EXPECT_EQ(WriteSimulationBag(&s, p, b), 801);
     return p;
   }();
+  static const struct Remove {
+    ~Remove() { std::remove(path.c_str()); }
+  } remove_at_exit;
   return path;
 }
 
