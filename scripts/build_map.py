@@ -4,7 +4,7 @@
 Usage:
     build_map.py IN.bag OUT_PREFIX [--resolution 0.05] [--scan-topic /scan]
                  [--reference-topic /reference] [--margin 2.0] [--inf-clear 0.0]
-                 [--l-occ 0.85] [--l-free -0.4] [--l-clamp 6.0] [--threshold 0.4]
+                 [--l-occ 0.85] [--l-free -0.4] [--l-clamp 6.0] [--threshold 0.3]
                  [--pose-tolerance 0.05]
 
 Writes OUT_PREFIX.pgm + OUT_PREFIX.yaml (trinary: 0 occupied, 254 free, 205 unknown).
@@ -15,7 +15,11 @@ model adds --l-occ to the cell holding a beam's end point and --l-free to the ce
 crosses before it; a cell gets at most one update per scan (an end point wins over a crossing
 beam of the same scan), and the log-odds are clamped to +-l_clamp so that later scans can
 still change a cell. Cells with log-odds > threshold are occupied, < -threshold free, the rest
-unknown.
+unknown. With the defaults (+0.85 = p 0.7, -0.4 = p 0.4, threshold 0.3) a cell crossed by one
+scan is free, and a cell hit by one scan and crossed by another stays occupied: walls seen at
+grazing angles are crossed by the beams aimed past them, so misses must weigh less than hits.
+On the Intel log these values keep walls closed best (ray casts from the reference poses
+agree best with the measured ranges); weaker misses leave clutter in the corridors.
 
 Beams at or beyond the scan's range_max (+inf, REP 117) have no end point. A "no return" of a
 SICK indoors is as often a dark or glassy surface as open space, so by default they update
@@ -368,7 +372,7 @@ def main(argv=None):
     parser.add_argument("--l-occ", type=float, default=0.85, help="end-point log-odds update")
     parser.add_argument("--l-free", type=float, default=-0.4, help="free log-odds update")
     parser.add_argument("--l-clamp", type=float, default=6.0, help="log-odds bound")
-    parser.add_argument("--threshold", type=float, default=0.4,
+    parser.add_argument("--threshold", type=float, default=0.3,
                         help="occupied above +threshold, free below -threshold")
     parser.add_argument("--pose-tolerance", type=float, default=0.05,
                         help="largest scan-to-pose stamp difference [s]")

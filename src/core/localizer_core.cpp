@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -274,6 +275,8 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     for (float& a : prepared_.angles) a = -a;
   }
   beams_.Assign(prepared_.angles.data(), prepared_.angles.size());
+  corrected_ranges_.assign(prepared_.ranges.begin(),
+                           prepared_.ranges.end());  // no allocation once grown
   beam_->ObservedRows(prepared_.ranges, &rows_);
   mount_ = mount;
   if (filter_->Correct(measurement_)) {
@@ -288,6 +291,25 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
   estimate_ = filter_->Estimate();
   map_to_odom_ = Compose(estimate_.mean, Inverse(odom_pose));
   return r;
+}
+
+double LocalizerCore::ScanAgreement(float tolerance) const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!map_ || !corrected_since_init_ || beams_.size() == 0) return nan;
+  const Pose2 laser = Compose(estimate_.mean, Pose2{mount_.x, mount_.y, mount_.yaw});
+  Eigen::Matrix<float, 3, 1> pose;
+  pose << static_cast<float>(laser.x), static_cast<float>(laser.y), static_cast<float>(laser.theta);
+  agreement_ranges_.resize(beams_.size(), 1);
+  map_->caster->Cast(pose, beams_, agreement_ranges_);
+  const float max_range = static_cast<float>(options_.beam.max_range);
+  int used = 0, agree = 0;
+  for (int b = 0; b < beams_.size(); ++b) {
+    const float z = corrected_ranges_[b];
+    if (!(z < max_range)) continue;
+    ++used;
+    agree += std::abs(z - agreement_ranges_(b, 0)) <= tolerance;
+  }
+  return used > 0 ? static_cast<double>(agree) / used : nan;
 }
 
 }  // namespace racecar_mcl

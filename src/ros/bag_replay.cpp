@@ -265,6 +265,7 @@ void BagReplay::Run(const std::function<void(long, long)>& progress) {
     row.ess = std::isfinite(r.ess) ? r.ess : core_->filter().ess();
     row.particles = static_cast<int>(core_->filter().size());
     row.update_ms = ms;
+    row.agreement = core_->ScanAgreement(options_.agreement_tolerance);
     counters_.reference_missing += !has_ref && !reference.empty();
     rows_.push_back(row);
     ++counters_.processed;

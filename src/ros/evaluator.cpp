@@ -181,6 +181,7 @@ void Evaluator::Emit(const Pending& p, const Pose2& truth,
     row.ess = status ? status->ess : kNaN;
     row.particles = status ? static_cast<double>(status->particles) : kNaN;
     row.update_ms = status ? status->update_ms : kNaN;
+    row.agreement = kNaN;  // needs the map: mcl_replay's
     std::fputs(sim::FormatEvaluationRow(row).c_str(), csv_);
     if (rows_ % 40 == 0) std::fflush(csv_);
   }

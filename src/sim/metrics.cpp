@@ -16,21 +16,6 @@ bool Good(const ErrorSample& s, const MetricsOptions& o) {
   return s.err_xy < o.converge_xy && std::abs(s.err_theta) < o.converge_yaw;  // NaN: false
 }
 
-double ConvergeTime(const std::vector<ErrorSample>& s, const MetricsOptions& o) {
-  const size_t n = s.size();
-  // bad_before[k]: number of bad rows among the first k.
-  std::vector<size_t> bad_before(n + 1, 0);
-  for (size_t k = 0; k < n; ++k) bad_before[k + 1] = bad_before[k] + !Good(s[k], o);
-  size_t end = 0;  // first row after the window of row i
-  for (size_t i = 0; i < n; ++i) {
-    if (!(s[n - 1].t >= s[i].t + o.converge_hold - kTimeEps)) break;  // not enough data left
-    end = std::max(end, i);
-    while (end < n && s[end].t <= s[i].t + o.converge_hold + kTimeEps) ++end;
-    if (bad_before[end] == bad_before[i]) return s[i].t;
-  }
-  return kNaN;
-}
-
 void Number(std::string* out, const char* key, double v, int decimals, bool last = false) {
   char buf[96];
   if (std::isfinite(v)) {
@@ -43,9 +28,23 @@ void Number(std::string* out, const char* key, double v, int decimals, bool last
 
 }  // namespace
 
+double FirstHeldTime(const std::vector<double>& t, const std::vector<bool>& good, double hold) {
+  const size_t n = std::min(t.size(), good.size());
+  // bad_before[k]: number of bad rows among the first k.
+  std::vector<size_t> bad_before(n + 1, 0);
+  for (size_t k = 0; k < n; ++k) bad_before[k + 1] = bad_before[k] + !good[k];
+  size_t end = 0;  // first row after the window of row i
+  for (size_t i = 0; i < n; ++i) {
+    if (!(t[n - 1] >= t[i] + hold - kTimeEps)) break;  // not enough data left
+    end = std::max(end, i);
+    while (end < n && t[end] <= t[i] + hold + kTimeEps) ++end;
+    if (bad_before[end] == bad_before[i]) return t[i];
+  }
+  return kNaN;
+}
+
 double Percentile(std::vector<double> v, double q) {
-  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }),
-          v.end());
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
   if (v.empty()) return kNaN;
   std::sort(v.begin(), v.end());
   const double pos = q / 100.0 * static_cast<double>(v.size() - 1);
@@ -57,7 +56,13 @@ double Percentile(std::vector<double> v, double q) {
 Metrics ComputeMetrics(const std::vector<ErrorSample>& samples, const MetricsOptions& options) {
   Metrics m;
   m.updates = static_cast<long>(samples.size());
-  m.converge_s = ConvergeTime(samples, options);
+  std::vector<double> t;
+  std::vector<bool> good;
+  for (const ErrorSample& s : samples) {
+    t.push_back(s.t);
+    good.push_back(Good(s, options));
+  }
+  m.converge_s = FirstHeldTime(t, good, options.converge_hold);
   m.converged = std::isfinite(m.converge_s);
   std::vector<double> xy, times;
   double sum_sq = 0.0, sum_yaw = 0.0, max_xy = -1.0;

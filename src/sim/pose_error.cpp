@@ -20,7 +20,7 @@ PoseError ComputePoseError(const Pose2& truth, const Pose2& estimate) {
 
 const char* EvaluationCsvHeader() {
   return "t,stamp,gt_x,gt_y,gt_theta,est_x,est_y,est_theta,odom_x,odom_y,odom_theta,err_x,err_y,"
-         "err_theta,err_xy,along_track,cross_track,ess,particles,update_ms\n";
+         "err_theta,err_xy,along_track,cross_track,ess,particles,update_ms,agreement\n";
 }
 
 std::string FormatEvaluationRow(const EvaluationRow& r) {
@@ -32,10 +32,10 @@ std::string FormatEvaluationRow(const EvaluationRow& r) {
   char buf[512];
   std::snprintf(buf, sizeof(buf),
                 "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-                "%.6f,%.3f,%.0f,%.4f\n",
+                "%.6f,%.3f,%.0f,%.4f,%.4f\n",
                 r.t, r.stamp, r.truth.x, r.truth.y, r.truth.theta, r.estimate.x, r.estimate.y,
                 r.estimate.theta, r.odom.x, r.odom.y, r.odom.theta, e.x, e.y, e.theta, e.distance,
-                e.along_track, e.cross_track, r.ess, r.particles, r.update_ms);
+                e.along_track, e.cross_track, r.ess, r.particles, r.update_ms, r.agreement);
   return buf;
 }
 

@@ -4,14 +4,18 @@
 //              [--scan-topic /scan] [--odom-topic /odom] [--odom-source tf|topic]
 //              [--initial-pose x,y,theta | --global] [--reference /reference | poses.tum]
 //              [--laser-pose x,y,yaw] [--set '{particles: 1000, threads: 1}'] [--out DIR]
-//              [--quiet]
+//              [--agree-fraction 0.85] [--agree-hold 2] [--quiet]
 //
 // The parameters are the node's (cfg/*.yaml, read with the node's loader); --set overrides
 // them (a yaml mapping), --map sets map_file. Without --initial-pose / --global the first
 // reference pose starts the filter (with the file's initial_cov_*).
-// Writes to DIR (default results/replay): estimates.csv (the evaluator's columns, for
-// scripts/mcl_report.py), estimate.tum and, with a reference, reference.tum and metrics.json
-// (definitions of scripts/mcl_report.py). Prints a summary and one JSON line.
+// Writes to DIR (default results/replay): estimates.csv (the evaluator's columns plus the scan
+// agreement, for scripts/mcl_report.py), estimate.tum, metrics.json (with a reference the
+// accuracy figures, definitions of scripts/mcl_report.py, and always the scan agreement:
+// agreement_mean, agreement_converge_s = from when at least --agree-fraction (0.85) of the
+// beams agree with the map within 0.3 m for --agree-hold (2) s) and with a reference
+// reference.tum. Prints a summary and one JSON
+// line.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -116,6 +120,7 @@ int Run(int argc, char** argv) {
     e.ess = r.ess;
     e.particles = r.particles;
     e.update_ms = r.update_ms;
+    e.agreement = r.agreement;
     csv << sim::FormatEvaluationRow(e);
     est.emplace_back(r.stamp, r.estimate);
     if (r.has_reference) ref.emplace_back(r.stamp, r.reference);
@@ -145,10 +150,41 @@ int Run(int argc, char** argv) {
       "without a laser transform; %ld odometry messages refused\n",
       c.scans, c.wall_s, rate, c.processed, c.corrections, c.stamps_out_of_order, c.scans_rejected,
       c.no_odometry, c.no_laser_transform, c.odom_rejected);
+  // Scan agreement (no reference needed): converged when at least --agree-fraction of the
+  // beams agree with the map for --agree-hold s in a row. On a simulated run tracking gives
+  // 0.97, a pose off by the small map's 180-degree symmetry 0.75.
+  const double kAgreeing = flags.GetDouble("agree-fraction", 0.85);
+  const double kAgreeHold = flags.GetDouble("agree-hold", 2.0);
+  std::vector<double> times;
+  std::vector<bool> agreeing;
+  double agreement_sum = 0.0;
+  long agreement_n = 0;
+  for (const ros_glue::ReplayRow& r : rows) {
+    times.push_back(r.stamp - rows.front().stamp);
+    agreeing.push_back(r.agreement >= kAgreeing);
+    if (std::isfinite(r.agreement)) {
+      agreement_sum += r.agreement;
+      ++agreement_n;
+    }
+  }
+  const double agreement_mean = agreement_n > 0 ? agreement_sum / agreement_n : nan;
+  const double agreement_converge_s = sim::FirstHeldTime(times, agreeing, kAgreeHold);
+  std::printf(
+      "mcl_replay: scan agreement (beams within %.2f m of the map's prediction): mean "
+      "%.3f; %s\n",
+      o.agreement_tolerance, agreement_mean,
+      std::isfinite(agreement_converge_s)
+          ? ("at least " + std::to_string(kAgreeing) + " for " + std::to_string(kAgreeHold) +
+             " s from t = " + std::to_string(agreement_converge_s) + " s")
+                .c_str()
+          : "never held at the --agree-fraction");
+  json.Add("agreement_mean", agreement_mean).Add("agreement_converge_s", agreement_converge_s);
+  std::string metrics = "{";
   if (!ref.empty()) {
     WriteTum(out + "/reference.tum", ref);
     const sim::Metrics m = sim::ComputeMetrics(replay.ErrorSamples(), sim::MetricsOptions());
-    std::ofstream(out + "/metrics.json") << sim::ToJson(m) << "\n";
+    const std::string j = sim::ToJson(m);
+    metrics = j.substr(0, j.size() - 1) + ", ";
     std::printf(
         "mcl_replay: against %s (%ld estimates without one): RMSE %.3f m, p95 %.3f m, "
         "max %.3f m, mean |yaw| %.2f deg, converged %s, update p50 %.2f ms, p99 %.2f "
@@ -163,8 +199,14 @@ int Run(int argc, char** argv) {
         .Add("mean_abs_yaw_rad", m.mean_abs_yaw_rad)
         .Add("converge_s", m.converge_s);
   }
-  std::printf("mcl_replay: wrote %s/estimates.csv, estimate.tum%s\n", out.c_str(),
-              ref.empty() ? "" : ", reference.tum, metrics.json");
+  char tail[160];
+  std::snprintf(
+      tail, sizeof(tail), "\"agreement_mean\": %s, \"agreement_converge_s\": %s}",
+      std::isfinite(agreement_mean) ? std::to_string(agreement_mean).c_str() : "null",
+      std::isfinite(agreement_converge_s) ? std::to_string(agreement_converge_s).c_str() : "null");
+  std::ofstream(out + "/metrics.json") << metrics << tail << "\n";
+  std::printf("mcl_replay: wrote %s/estimates.csv, estimate.tum, metrics.json%s\n", out.c_str(),
+              ref.empty() ? "" : ", reference.tum");
   std::printf("%s\n", json.str().c_str());
   return 0;
 }

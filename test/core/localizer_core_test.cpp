@@ -182,6 +182,30 @@ TEST(LocalizerCore, TracksAndComputesMapToOdom) {
   EXPECT_LT(worst, 0.1);
   EXPECT_LT(std::abs(WrapAngle(core.estimate().mean.theta - w.truth().theta)), 0.03);
   EXPECT_EQ(core.counters().updates, 100u);
+  // Tracking: nearly every beam agrees with the map's prediction from the estimate.
+  EXPECT_GT(core.ScanAgreement(0.2f), 0.9);
+}
+
+// An estimate held far from the truth (tiny covariance) explains few beams.
+TEST(LocalizerCore, ScanAgreementTellsAWrongPoseFromARightOne) {
+  World w;
+  LocalizerCore core(Options());
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  EXPECT_TRUE(std::isnan(core.ScanAgreement(0.2f)));  // nothing corrected yet
+  std::string why;
+  const Pose2 wrong{w.truth().x + 1.0, w.truth().y + 0.5, w.truth().theta + 0.5};
+  ASSERT_TRUE(core.SetInitialPose(wrong, Cov(0.01, 0.01), &why)) << why;
+  const SensorOffset mount{0.25f, 0.0f, 0.0f};
+  ASSERT_EQ(core.ProcessScan(w.Scan(mount), mount, false, w.odom(), 1.0).status,
+            UpdateResult::Status::kUpdated);
+  const double wrong_agreement = core.ScanAgreement(0.2f);
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.01, 0.01), &why)) << why;
+  w.Drive(Pose2{0.05, 0.0, 0.0});
+  ASSERT_EQ(core.ProcessScan(w.Scan(mount), mount, false, w.odom(), 1.1).status,
+            UpdateResult::Status::kUpdated);
+  const double right_agreement = core.ScanAgreement(0.2f);
+  EXPECT_LT(wrong_agreement, 0.5);
+  EXPECT_GT(right_agreement, 0.9);
 }
 
 TEST(LocalizerCore, HandlesAnUpsideDownLidar) {

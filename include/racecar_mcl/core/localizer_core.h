@@ -149,6 +149,12 @@ class LocalizerCore {
   /// reset). Particles are kept.
   void ResetTime();
 
+  /// How well the estimate explains the last corrected scan: the fraction, in [0, 1], of its
+  /// kept beams (max-range readings excluded) whose range is within `tolerance` [m] of the
+  /// map's prediction from the estimate. A check of (global) localization without ground
+  /// truth. NaN before the first correction or when no beam qualifies.
+  double ScanAgreement(float tolerance) const;
+
   const ParticleFilter& filter() const { return *filter_; }
   const PreparedScan& last_scan() const { return prepared_; }
   const LocalizerCounters& counters() const { return counters_; }
@@ -167,6 +173,8 @@ class LocalizerCore {
   ParticleFilter::MeasurementModel measurement_;
   // Per-scan state read by measurement_ (set before each Correct()).
   SensorOffset mount_;
+  std::vector<float> corrected_ranges_;       // the last corrected scan's kept ranges
+  mutable Eigen::MatrixXf agreement_ranges_;  // ScanAgreement's scratch
   bool initialized_ = false;
   bool has_pending_pose_ = false;
   Pose2 pending_pose_;

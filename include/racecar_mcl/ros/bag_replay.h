@@ -34,7 +34,8 @@ struct ReplayOptions {
   bool global = false;
   /// Laser in base_link [m, rad] when the bag has no tf for it.
   std::optional<Pose2> laser_pose;
-  double reference_max_gap = 1.0;  ///< [s] reference poses are not interpolated across more
+  double reference_max_gap = 1.0;    ///< [s] reference poses are not interpolated across more
+  float agreement_tolerance = 0.3f;  ///< [m] see ReplayRow::agreement
 };
 
 /// One processed scan.
@@ -47,6 +48,9 @@ struct ReplayRow {
   double ess = 0.0;
   int particles = 0;
   double update_ms = 0.0;  ///< wall time of LocalizerCore::ProcessScan
+  /// LocalizerCore::ScanAgreement(agreement_tolerance) after this scan (NaN before the first
+  /// correction).
+  double agreement = 0.0;
 };
 
 struct ReplayCounters {

@@ -43,6 +43,10 @@ struct Metrics {
 /// percentiles interpolate linearly (numpy's default); update times are over the whole run.
 Metrics ComputeMetrics(const std::vector<ErrorSample>& samples, const MetricsOptions& options);
 
+/// The first t[i] such that t.back() >= t[i] + hold and good[j] for every j with t[j] in
+/// [t[i], t[i] + hold] (1e-9 s tolerance); NaN if none. Times increase.
+double FirstHeldTime(const std::vector<double>& t, const std::vector<bool>& good, double hold);
+
 /// Linear-interpolation percentile (q in [0, 100]) of the finite values; NaN if none.
 double Percentile(std::vector<double> values, double q);
 

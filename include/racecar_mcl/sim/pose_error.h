@@ -35,10 +35,13 @@ struct EvaluationRow {
   double ess = 0.0;
   double particles = 0.0;
   double update_ms = 0.0;  ///< [ms] filter update, wall time
+  /// Fraction of the scan's beams the map explains from the estimate
+  /// (LocalizerCore::ScanAgreement; mcl_replay only, NaN from the evaluator).
+  double agreement = 0.0;
 };
 
 /// "t,stamp,gt_x,gt_y,gt_theta,est_x,est_y,est_theta,odom_x,odom_y,odom_theta,err_x,err_y,
-/// err_theta,err_xy,along_track,cross_track,ess,particles,update_ms" and a newline.
+/// err_theta,err_xy,along_track,cross_track,ess,particles,update_ms,agreement" and a newline.
 const char* EvaluationCsvHeader();
 /// The row with its errors (ComputePoseError; NaN without truth) and a newline.
 std::string FormatEvaluationRow(const EvaluationRow& row);
