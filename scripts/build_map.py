@@ -33,10 +33,11 @@ position if its stamp matches exactly (importers write one per scan), else the n
 with the static transform base_link -> laser from /tf_static (identity, with a warning, when
 the bag has none).
 
-Beam traversal: Bresenham's line between the laser's cell and the end point's cell, i.e.
-for the n = max(|dx|, |dy|) steps along the major axis the minor coordinate is the ideal
-line's, rounded (half up) with exact integer arithmetic. It is vectorised over all the beams
-of a batch of scans with numpy.
+Beam traversal: Amanatides and Woo's exact traversal of the segment from the laser position
+to the end point (sub-cell start and end points, every cell the segment passes through),
+vectorised over all the beams of a batch of scans with numpy (traverse_cells). Bresenham
+lines between cell centres were tried first: a fan of them from one cell leaves cells
+between neighbouring beams unvisited (1.5 % of the cells within 1.3 m of a 720-beam scan).
 
 The map covers every laser position and end point (and cleared point) plus --margin metres;
 its origin is a multiple of the resolution. A summary and the runtime are printed. Exit code
@@ -173,31 +174,46 @@ def laser_beams(scan, base_pose, mount, inf_clear):
     return np.array([lx, ly]), ends, hit
 
 
-def bresenham_cells(x0, y0, x1, y1, include_end):
-    """Vectorised Bresenham traversal of many grid lines.
+def traverse_cells(u0, v0, u1, v1):
+    """Vectorised Amanatides-Woo traversal: the cells many segments pass through.
+
+    Coordinates are in cell units (cell (i, j) is the square [i, i+1) x [j, j+1)). A segment
+    visits its start cell and, at every crossing of a vertical (horizontal) cell boundary,
+    the cell it enters there; these are the cells Amanatides and Woo's incremental walk
+    visits. Only the set matters for the map, so instead of walking, the cell entered at
+    the k-th vertical crossing is computed directly: its column is the k-th one over and
+    its row is the row of the segment at that crossing (likewise for horizontal crossings).
 
     Args:
-        x0, y0, x1, y1: int64 arrays, start and end cells of each line.
-        include_end: bool array, whether a line's end cell is part of its output.
+        u0, v0: float arrays, the segments' start points.
+        u1, v1: float arrays, their end points.
 
     Returns:
-        (line, cx, cy): int64 arrays, for every traversed cell the index of its line and
-        its cell coordinates, lines in order and each from its start cell on. The end cell
-        is excluded unless include_end (a line whose start and end cells coincide then
-        yields nothing).
+        (line, cx, cy): int64 arrays, for every visited cell the index of its segment and
+        its cell coordinates; each segment yields 1 + |column change| + |row change| cells,
+        its start cell first, in no particular order after that (the end cell included).
     """
-    dx, dy = x1 - x0, y1 - y0
-    n = np.maximum(np.abs(dx), np.abs(dy))
-    counts = n + include_end.astype(np.int64)
-    total = int(counts.sum())
-    line = np.repeat(np.arange(n.size, dtype=np.int64), counts)
-    starts = np.cumsum(counts) - counts
-    k = np.arange(total, dtype=np.int64) - np.repeat(starts, counts)
-    nn = np.maximum(n, 1)[line]
-    # x0 + round(k * dx / n), half up, exact: floor((2 k dx + n) / (2 n)).
-    cx = x0[line] + (2 * k * dx[line] + nn) // (2 * nn)
-    cy = y0[line] + (2 * k * dy[line] + nn) // (2 * nn)
-    return line, cx, cy
+    ix0, iy0 = np.floor(u0).astype(np.int64), np.floor(v0).astype(np.int64)
+    ix1, iy1 = np.floor(u1).astype(np.int64), np.floor(v1).astype(np.int64)
+    du, dv = u1 - u0, v1 - v0
+    idx = np.arange(u0.size, dtype=np.int64)
+    lines, xs, ys = [idx], [ix0], [iy0]
+    for a0, a1, b0, d_a, d_b, ia0, ia1, ib0, ib1, along_x in (
+            (u0, u1, v0, du, dv, ix0, ix1, iy0, iy1, True),
+            (v0, v1, u0, dv, du, iy0, iy1, ix0, ix1, False)):
+        count = np.abs(ia1 - ia0)
+        line = np.repeat(idx, count)
+        k = np.arange(line.size, dtype=np.int64) - np.repeat(np.cumsum(count) - count, count) + 1
+        step = np.sign(ia1 - ia0)[line]
+        boundary = ia0[line] + np.where(step > 0, k, 1 - k)
+        t = (boundary - a0[line]) / d_a[line]
+        other = np.floor(b0[line] + t * d_b[line]).astype(np.int64)
+        other = np.clip(other, np.minimum(ib0, ib1)[line], np.maximum(ib0, ib1)[line])
+        entered = ia0[line] + step * k
+        lines.append(line)
+        xs.append(entered if along_x else other)
+        ys.append(other if along_x else entered)
+    return np.concatenate(lines), np.concatenate(xs), np.concatenate(ys)
 
 
 class Grid:
@@ -225,16 +241,16 @@ class Grid:
         self.height = height
         self.logodds = np.zeros((height, width))
 
-    def cell_of(self, xy):
-        """Cell coordinates of points.
+    def to_cells(self, xy):
+        """Converts points to continuous cell coordinates.
 
         Args:
             xy: (k, 2) array of points [m].
 
         Returns:
-            (cx, cy) int64 arrays.
+            (u, v) float arrays; cell (i, j) is [i, i+1) x [j, j+1).
         """
-        c = np.floor((xy - np.asarray(self.origin)) / self.resolution).astype(np.int64)
+        c = (np.asarray(xy) - np.asarray(self.origin)) / self.resolution
         return c[:, 0], c[:, 1]
 
     def integrate(self, batch, l_occ, l_free, l_clamp):
@@ -250,25 +266,19 @@ class Grid:
             (hits, traversed): the number of occupied and free updates applied.
         """
         ncells = self.width * self.height
-        x0s, y0s, x1s, y1s, hits, scan_ids = [], [], [], [], [], []
-        for i, (origin, ends, hit) in enumerate(batch):
-            ex, ey = self.cell_of(ends)
-            ox, oy = self.cell_of(origin[None, :])
-            x0s.append(np.full(ex.size, ox[0]))
-            y0s.append(np.full(ex.size, oy[0]))
-            x1s.append(ex)
-            y1s.append(ey)
-            hits.append(hit)
-            scan_ids.append(np.full(ex.size, i, dtype=np.int64))
-        x0, y0 = np.concatenate(x0s), np.concatenate(y0s)
-        x1, y1 = np.concatenate(x1s), np.concatenate(y1s)
-        hit, scan_id = np.concatenate(hits), np.concatenate(scan_ids)
-        line, cx, cy = bresenham_cells(x0, y0, x1, y1, ~hit)
-        inside = (cx >= 0) & (cx < self.width) & (cy >= 0) & (cy < self.height)
-        free_keys = np.unique(scan_id[line[inside]] * ncells
-                              + cy[inside] * self.width + cx[inside])
-        ok = hit & (x1 >= 0) & (x1 < self.width) & (y1 >= 0) & (y1 < self.height)
-        hit_keys = np.unique(scan_id[ok] * ncells + y1[ok] * self.width + x1[ok])
+        nbeams = [b[1].shape[0] for b in batch]
+        scan_id = np.repeat(np.arange(len(batch), dtype=np.int64), nbeams)
+        u1, v1 = self.to_cells(np.vstack([b[1] for b in batch]))
+        u0, v0 = self.to_cells(np.repeat(np.array([b[0] for b in batch]), nbeams, axis=0))
+        hit = np.concatenate([b[2] for b in batch])
+        line, cx, cy = traverse_cells(u0, v0, u1, v1)
+        ex, ey = np.floor(u1).astype(np.int64), np.floor(v1).astype(np.int64)
+        # A return's own cell is occupied, not free; a clearing beam's end cell is free.
+        free = ~(hit[line] & (cx == ex[line]) & (cy == ey[line]))
+        free &= (cx >= 0) & (cx < self.width) & (cy >= 0) & (cy < self.height)
+        free_keys = np.unique(scan_id[line[free]] * ncells + cy[free] * self.width + cx[free])
+        ok = hit & (ex >= 0) & (ex < self.width) & (ey >= 0) & (ey < self.height)
+        hit_keys = np.unique(scan_id[ok] * ncells + ey[ok] * self.width + ex[ok])
         free_keys = free_keys[~np.isin(free_keys, hit_keys, assume_unique=True)]
         flat = self.logodds.reshape(-1)
         flat += l_free * np.bincount(free_keys % ncells, minlength=ncells)
