@@ -158,6 +158,8 @@ if(CATKIN_ENABLE_TESTING)
   # --- end of simulator tests -----------------------------------------------------------------
   add_test(NAME scripts.mcl_report
     COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/scripts/mcl_report_test.py)
+  add_test(NAME scripts.importers
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/scripts/importers_test.py)
   add_test(NAME core.ros_free
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_core_ros_free.sh ${CMAKE_CURRENT_SOURCE_DIR})
 

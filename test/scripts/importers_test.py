@@ -14,20 +14,18 @@ import importlib.util
 import io
 import math
 import os
-import re
 import shutil
 import tempfile
 import time
 import unittest
 
+import genpy
 import numpy as np
 import rosbag
 import yaml
 from geometry_msgs.msg import PoseStamped, TransformStamped
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
-
-import genpy
 
 ROOT = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir,
                                      os.pardir))
@@ -721,41 +719,42 @@ class BuildMapTest(TempDirTest):
     BOX = (-3.01, -2.02, 4.03, 3.07)
     RES = 0.05
 
-    def test_bresenham(self):
-        """The traversal: one cell per major-axis step, on the ideal line, 8-connected."""
-        x0 = np.array([0, 0, 3, -2, 5, 4, 0])
-        y0 = np.array([0, 0, 3, 7, 5, -1, 0])
-        x1 = np.array([5, 2, -4, -2, 5, 10, 0])
-        y1 = np.array([2, 5, 0, -3, 5, 2, 0])
-        include = np.array([False, True, False, True, False, True, True])
-        line, cx, cy = build_map.bresenham_cells(x0, y0, x1, y1, include)
-        cells0 = list(zip(cx[line == 0], cy[line == 0]))
-        self.assertEqual(cells0, [(0, 0), (1, 0), (2, 1), (3, 1), (4, 2)])
+    def test_traversal(self):
+        """The traversal visits exactly the cells a segment passes through."""
+        line, cx, cy = build_map.traverse_cells(np.array([0.5, 3.2]), np.array([0.5, 3.7]),
+                                                np.array([2.5, 3.9]), np.array([1.5, 3.1]))
+        self.assertEqual(sorted(zip(cx[line == 0], cy[line == 0])),
+                         [(0, 0), (1, 0), (1, 1), (2, 1)])
+        self.assertEqual(list(zip(cx[line == 1], cy[line == 1])), [(3, 3)])
         rng = np.random.default_rng(3)
-        ax0, ay0, ax1, ay1 = (rng.integers(-40, 40, 300) for _ in range(4))
-        inc = rng.random(300) < 0.5
-        x0, y0 = np.concatenate([x0, ax0]), np.concatenate([y0, ay0])
-        x1, y1 = np.concatenate([x1, ax1]), np.concatenate([y1, ay1])
-        include = np.concatenate([include, inc])
-        line, cx, cy = build_map.bresenham_cells(x0, y0, x1, y1, include)
-        for i in range(x0.size):
-            px, py = cx[line == i], cy[line == i]
-            dx, dy = x1[i] - x0[i], y1[i] - y0[i]
-            n = max(abs(dx), abs(dy))
-            self.assertEqual(px.size, n + int(include[i]))
-            if n == 0:
-                self.assertEqual(list(zip(px, py)), [(x0[i], y0[i])] * int(include[i]))
-                continue
-            self.assertEqual((px[0], py[0]), (x0[i], y0[i]))
-            full_x = np.append(px, x1[i]) if not include[i] else px
-            full_y = np.append(py, y1[i]) if not include[i] else py
-            self.assertEqual((full_x[-1], full_y[-1]), (x1[i], y1[i]))
-            steps = np.abs(np.diff(full_x)), np.abs(np.diff(full_y))
-            self.assertTrue(np.all(np.maximum(*steps) == 1))  # 8-connected, no repeats
-            # Every cell is within half a cell of the ideal line, along the minor axis.
-            k = np.arange(full_x.size)
-            self.assertTrue(np.all(np.abs(full_x - (x0[i] + k * dx / n)) <= 0.5))
-            self.assertTrue(np.all(np.abs(full_y - (y0[i] + k * dy / n)) <= 0.5))
+        n = 300
+        u0, v0 = rng.uniform(-20, 20, n), rng.uniform(-20, 20, n)
+        length = rng.uniform(0, 30, n)
+        angle = rng.uniform(-math.pi, math.pi, n)
+        angle[:8] = np.arange(8) * math.pi / 4  # axis-aligned and diagonal beams too
+        u1, v1 = u0 + length * np.cos(angle), v0 + length * np.sin(angle)
+        line, cx, cy = build_map.traverse_cells(u0, v0, u1, v1)
+        for i in range(n):
+            cells = set(zip(cx[line == i].tolist(), cy[line == i].tolist()))
+            expected_count = (1 + abs(math.floor(u1[i]) - math.floor(u0[i]))
+                              + abs(math.floor(v1[i]) - math.floor(v0[i])))
+            self.assertEqual(int(np.sum(line == i)), expected_count)
+            self.assertEqual(len(cells), expected_count)  # no cell twice
+            # Every cell under densely sampled points of the segment is visited ...
+            t = np.linspace(0.0, 1.0, 20000)
+            sampled = set(zip(np.floor(u0[i] + t * (u1[i] - u0[i])).astype(int).tolist(),
+                              np.floor(v0[i] + t * (v1[i] - v0[i])).astype(int).tolist()))
+            self.assertTrue(sampled <= cells, sampled - cells)
+            # ... and every visited cell's square meets the segment (Liang-Barsky clip).
+            for x, y in cells:
+                lo, hi = 0.0, 1.0
+                for p0, d, c0 in ((u0[i], u1[i] - u0[i], x), (v0[i], v1[i] - v0[i], y)):
+                    if abs(d) < 1e-12:
+                        self.assertTrue(c0 - 1e-9 <= p0 <= c0 + 1 + 1e-9)
+                        continue
+                    ta, tb = sorted(((c0 - p0) / d, (c0 + 1 - p0) / d))
+                    lo, hi = max(lo, ta), min(hi, tb)
+                self.assertLessEqual(lo, hi + 1e-9, (i, x, y))
 
     def build(self, bag, *extra):
         """Runs build_map and loads its output.
