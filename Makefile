@@ -17,7 +17,7 @@ BENCH_OUT := results
 NOETIC := $(wildcard /opt/ros/noetic/setup.bash)
 ROS_ENV := $(if $(NOETIC),source /opt/ros/noetic/setup.bash &&,)
 
-.PHONY: all deps build test bench demo format clean
+.PHONY: all deps build test bench accuracy demo format clean
 
 all: build
 
@@ -35,6 +35,11 @@ test: deps build
 bench: build
 	@mkdir -p $(BENCH_OUT)
 	@$(SETUP) && bash scripts/run_benchmarks.sh $(BENCH_OUT)$(if $(NATIVE),/native,)
+
+# Accuracy on recorded data replayed with mcl_replay: simulation scenarios and, with
+# ../shared/data, the Intel lab and Wean Hall logs (scripts/accuracy_bench.sh).
+accuracy: build
+	@$(SETUP) && bash scripts/accuracy_bench.sh $(BENCH_OUT)/accuracy
 
 # The simulator and the localizer on the bundled basement map under three odometry-noise
 # conditions (scripts/run_demo.sh; GUI=1 opens RViz on the runs). Results in results/demo/.
