@@ -104,6 +104,8 @@ add_executable(mcl_bench src/tools/mcl_bench.cpp src/tools/bench_util.cpp)
 target_link_libraries(mcl_bench racecar_mcl_core)
 add_executable(mcl_replay src/tools/mcl_replay.cpp src/tools/bench_util.cpp)
 target_link_libraries(mcl_replay racecar_mcl_ros)
+add_executable(global_bench src/tools/global_bench.cpp src/tools/bench_util.cpp)
+target_link_libraries(global_bench racecar_mcl_ros)
 add_executable(sim_to_bag src/tools/sim_to_bag.cpp src/tools/bench_util.cpp)
 target_link_libraries(sim_to_bag racecar_mcl_ros)
 add_executable(latency_bench src/tools/latency_bench.cpp src/tools/bench_util.cpp)
@@ -113,7 +115,7 @@ install(TARGETS racecar_mcl_core racecar_mcl_sim racecar_mcl_ros racecar_mcl_nod
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS raycast_bench mcl_bench mcl_replay sim_to_bag latency_bench localizer_node
+install(TARGETS raycast_bench mcl_bench mcl_replay global_bench sim_to_bag latency_bench localizer_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/racecar_mcl/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})

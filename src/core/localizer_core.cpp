@@ -27,7 +27,31 @@ bool SameCaster(const LocalizerOptions& a, const LocalizerOptions& b) {
 
 }  // namespace
 
+void RecoveryOptions::Validate() const {
+  if (!(alpha_slow > 0.0 && alpha_slow < 1.0)) {
+    throw std::invalid_argument("recovery alpha_slow must be in (0, 1), got " +
+                                std::to_string(alpha_slow));
+  }
+  if (!(alpha_fast > alpha_slow && alpha_fast <= 1.0)) {
+    throw std::invalid_argument("recovery alpha_fast must be in (alpha_slow, 1], got " +
+                                std::to_string(alpha_fast));
+  }
+  if (!(lost_drop > 0.0) || !std::isfinite(lost_drop)) {
+    throw std::invalid_argument("recovery lost_drop must be finite and > 0, got " +
+                                std::to_string(lost_drop));
+  }
+  if (!(inject_fraction > 0.0 && inject_fraction <= 1.0)) {
+    throw std::invalid_argument("recovery inject_fraction must be in (0, 1], got " +
+                                std::to_string(inject_fraction));
+  }
+  if (candidates_per_particle < 1 || candidates_per_particle > 1000) {
+    throw std::invalid_argument("recovery candidates_per_particle must be in [1, 1000], got " +
+                                std::to_string(candidates_per_particle));
+  }
+}
+
 void LocalizerOptions::Validate() const {
+  recovery.Validate();
   filter.Validate();
   motion.Validate();
   beam.Validate();
@@ -126,6 +150,11 @@ bool LocalizerCore::Apply(const PreparedOptions& prepared) {
 void LocalizerCore::SetMap(std::shared_ptr<const MapBundle> map) {
   if (!map || !map->grid || !map->caster) return;
   map_ = std::move(map);
+  free_cells_.clear();
+  const OccupancyGrid& grid = *map_->grid;
+  for (int64_t k = 0; k < grid.cell_count(); ++k) {
+    if (grid.states()[k] == CellState::kFree) free_cells_.push_back(k);
+  }
   if (has_pending_pose_) {
     has_pending_pose_ = false;
     std::string why;
@@ -190,6 +219,7 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
 
 void LocalizerCore::ApplyInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov) {
   filter_->InitGaussian(pose, cov);
+  ResetLikelihoodAverages();
   initialized_ = true;
   corrected_since_init_ = false;  // the first scan after a new pose is always folded in
   has_odom_anchor_ = false;       // the pose holds "now": motion counts from the next scan on
@@ -199,11 +229,57 @@ void LocalizerCore::ApplyInitialPose(const Pose2& pose, const Eigen::Matrix3d& c
 bool LocalizerCore::SetGlobal() {
   if (!map_) return false;
   filter_->InitUniform(*map_->grid);
+  ResetLikelihoodAverages();
   initialized_ = true;
   corrected_since_init_ = false;
   has_odom_anchor_ = false;
   estimate_ = filter_->Estimate();
   return true;
+}
+
+void LocalizerCore::ResetLikelihoodAverages() {
+  has_averages_ = false;
+  lost_ = false;
+}
+
+int LocalizerCore::Recover(Rng& rng) {
+  const RecoveryOptions& ro = options_.recovery;
+  const int64_t n = filter_->size();
+  const int64_t k = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(ro.inject_fraction * n)));
+  const int64_t c = k * ro.candidates_per_particle;
+  if (free_cells_.empty()) {
+    filter_->Resample();
+    return 0;
+  }
+  // Candidates uniform over the free space, headings uniform.
+  candidates_.resize(3, c);
+  const OccupancyGrid& grid = *map_->grid;
+  for (int64_t i = 0; i < c; ++i) {
+    const int64_t cell = free_cells_[static_cast<size_t>(rng.Uniform() * free_cells_.size()) %
+                                     free_cells_.size()];
+    double wx, wy;
+    grid.GridToWorld(static_cast<double>(cell % grid.width()) + rng.Uniform(),
+                     static_cast<double>(cell / grid.width()) + rng.Uniform(), &wx, &wy);
+    candidates_.col(i) << static_cast<float>(wx), static_cast<float>(wy),
+        static_cast<float>(rng.Uniform(-kPi, kPi));
+  }
+  // Kept in proportion to how well their scans match the map (the correction's model).
+  candidate_loglik_.resize(c);
+  filter_->pool().ParallelFor(c, [&](int64_t begin, int64_t end, int) {
+    measurement_(candidates_, begin, end, candidate_loglik_.data() + begin);
+  });
+  if (!NormalizeLogWeights(candidate_loglik_, candidate_weights_)) {
+    filter_->Resample();
+    return 0;
+  }
+  racecar_mcl::Resample(ResamplingMethod::kSystematic, candidate_weights_, rng,
+                        candidate_cumulative_, candidate_indices_);
+  picked_.resize(3, k);
+  // candidate_indices_ holds c draws; take k of them evenly.
+  for (int64_t j = 0; j < k; ++j) picked_.col(j) = candidates_.col(candidate_indices_[j * c / k]);
+  const Eigen::Ref<const Eigen::Matrix3Xf> injected(picked_);
+  filter_->Resample(&injected);
+  return static_cast<int>(k);
 }
 
 void LocalizerCore::ResetTime() {
@@ -282,7 +358,32 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
   if (filter_->Correct(measurement_)) {
     r.status = Status::kUpdated;
     r.ess = filter_->ess();
-    r.resampled = filter_->ResampleIfNeeded();
+    // Per-beam log-likelihood, squash undone (the beam count and squash then do not matter).
+    const double ell = filter_->last_log_marginal() * options_.beam.squash /
+                       std::max<int>(1, beams_.size());
+    const RecoveryOptions& ro = options_.recovery;
+    if (!has_averages_) {
+      ell_fast_ = ell_slow_ = ell;
+      has_averages_ = true;
+    } else {
+      ell_fast_ += ro.alpha_fast * (ell - ell_fast_);
+      ell_slow_ += ro.alpha_slow * (ell - ell_slow_);
+    }
+    const bool was_lost = lost_;
+    lost_ = ell_fast_ < ell_slow_ - ro.lost_drop;
+    counters_.lost_events += lost_ && !was_lost;
+    r.log_likelihood = ell;
+    r.log_likelihood_fast = ell_fast_;
+    r.log_likelihood_slow = ell_slow_;
+    r.lost = lost_;
+    if (lost_ && ro.enabled) {
+      Rng rng = Rng::ForStream(options_.filter.seed, 0x7ec0, ++recoveries_);
+      r.injected = Recover(rng);
+      r.resampled = true;
+      counters_.injected_particles += r.injected;
+    } else {
+      r.resampled = filter_->ResampleIfNeeded();
+    }
     ++counters_.updates;
   } else {
     ++counters_.corrections_rejected;

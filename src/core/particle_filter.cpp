@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -115,6 +116,7 @@ bool ParticleFilter::Correct(const MeasurementModel& model) {
   Eigen::VectorXd& candidate = log_likelihood_;
   candidate += log_weights_;
   if (!NormalizeLogWeights(candidate, weights_)) return false;
+  last_log_marginal_ = LogSumExp(candidate) - LogSumExp(log_weights_);
   // Keep log-weights bounded: subtract the log normaliser (the max stays near 0).
   double max_lw = -INFINITY;
   for (int64_t i = 0; i < size(); ++i) {
@@ -143,12 +145,32 @@ bool ParticleFilter::ResampleIfNeeded() {
   return true;
 }
 
-void ParticleFilter::Resample() {
+void ParticleFilter::Resample(const Eigen::Ref<const Eigen::Matrix3Xf>* injected) {
   Rng rng = Rng::ForStream(options_.seed, kResample, ++resamplings_);
   racecar_mcl::Resample(options_.resampling, weights_, rng, cumulative_, indices_);
   for (int64_t i = 0; i < size(); ++i) resampled_.col(i) = particles_.col(indices_[i]);
   particles_.swap(resampled_);
+  if (injected && injected->cols() > 0) {
+    // Evenly strided slots from a random offset: resampled particles come in the order of the
+    // old set, so taking the first k would always replace the same part of the cloud.
+    const int64_t k = std::min<int64_t>(injected->cols(), size());
+    const double stride = static_cast<double>(size()) / static_cast<double>(k);
+    const double offset = rng.Uniform() * stride;
+    for (int64_t j = 0; j < k; ++j) {
+      const int64_t slot = std::min<int64_t>(size() - 1, static_cast<int64_t>(offset + j * stride));
+      particles_.col(slot) = injected->col(j);
+    }
+  }
   SetUniformWeights();
+}
+
+double ParticleFilter::LogSumExp(const Eigen::VectorXd& v) {
+  double m = -INFINITY;
+  for (int64_t i = 0; i < v.size(); ++i) m = std::max(m, v[i]);
+  if (!std::isfinite(m)) return m;
+  double sum = 0.0;
+  for (int64_t i = 0; i < v.size(); ++i) sum += std::exp(v[i] - m);
+  return m + std::log(sum);
 }
 
 }  // namespace racecar_mcl

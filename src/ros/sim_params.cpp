@@ -53,6 +53,7 @@ SimulatorSettings LoadSimulatorSettings(const ParamSource& pnh) {
   Read(pnh, "rate", &s.rate);
   RequireNonNegative(s.rate, "rate");
   Read(pnh, "publish_clock", &s.publish_clock);
+  s.start_time_set = pnh.Has("start_time");
   Read(pnh, "start_time", &s.start_time);
   if (!(s.start_time > 0.0) || !std::isfinite(s.start_time)) {
     throw std::invalid_argument("parameter ~start_time must be finite and > 0");

@@ -52,7 +52,7 @@ Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
           "nodes will not follow the simulation's time");
     }
   } else {
-    start_stamp_ = ros::Time::now();
+    start_stamp_ = settings_.start_time_set ? ros::Time(settings_.start_time) : ros::Time::now();
     if (settings_.rate != 1.0) {
       ROS_WARN(
           "racecar_mcl simulator: ~rate %.2f without /clock: stamps run %s than the wall "

@@ -143,6 +143,26 @@ void Simulation::Step() {
   PrepareOutputs();
 }
 
+bool Simulation::Teleport(const Pose2& pose) {
+  if (!pose.IsFinite() || !FreeAt(pose)) return false;
+  vehicle_ = std::make_unique<Vehicle>(options_.vehicle, pose, 0.0);
+  if (pursuit_) pursuit_->Reset();
+  return true;
+}
+
+ScanView Simulation::scan_view() const {
+  const LidarSimOptions& l = options_.lidar;
+  ScanView v;
+  v.ranges = scan_.data();
+  v.count = static_cast<int>(scan_.size());
+  v.angle_min = static_cast<float>(l.angle_min());
+  v.angle_increment = static_cast<float>(l.angle_increment());
+  v.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
+  v.range_min = static_cast<float>(l.range_min);
+  v.range_max = static_cast<float>(l.range_max);
+  return v;
+}
+
 void Simulation::PrepareOutputs() {
   if (odom_due() && tick_ > 0) {
     const Pose2 noisy = odometry_.Apply(pending_increment_, odom_rng_);

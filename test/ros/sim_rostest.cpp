@@ -230,36 +230,55 @@ TEST(SimDeterminism, SameSeedSameRun) {
       },
       kStartupTimeout));
   std::lock_guard<std::mutex> lock(mutex);
-  const Recording &a = rec["a"], &b = rec["b"], &c = rec["c"];
-  // Stamps start at each simulator's own start time: compare them relative to the first.
-  auto rel = [](const auto& v, size_t k) {
-    return (v[k].header.stamp - v[0].header.stamp).toSec();
+  // The simulators share ~start_time, so equal ticks have equal stamps. Messages are matched
+  // by stamp: a publisher's queue may drop one when this process falls behind on a busy
+  // machine, and that must not shift the comparison.
+  auto by_stamp = [](const auto& v) {
+    std::map<int64_t, size_t> m;
+    for (size_t k = 0; k < v.size(); ++k) m[v[k].header.stamp.toNSec()] = k;
+    return m;
   };
-  size_t scans_differ = 0;
-  for (size_t k = 0; k < kScans; ++k) {
-    ASSERT_EQ(a.scans[k].ranges, b.scans[k].ranges) << "scan " << k;
-    ASSERT_NEAR(rel(a.scans, k), rel(b.scans, k), 1e-9);
-    scans_differ += a.scans[k].ranges != c.scans[k].ranges;
+  const Recording &a = rec["a"], &b = rec["b"], &c = rec["c"];
+  size_t scans_compared = 0, scans_differ = 0;
+  const auto b_scans = by_stamp(b.scans), c_scans = by_stamp(c.scans);
+  for (const auto& s : a.scans) {
+    const auto ib = b_scans.find(s.header.stamp.toNSec());
+    const auto ic = c_scans.find(s.header.stamp.toNSec());
+    if (ib == b_scans.end() || ic == c_scans.end()) continue;
+    ASSERT_EQ(s.ranges, b.scans[ib->second].ranges) << "stamp " << s.header.stamp;
+    scans_differ += s.ranges != c.scans[ic->second].ranges;
+    ++scans_compared;
   }
-  const size_t n_truth = std::min({a.truth.size(), b.truth.size(), c.truth.size()});
-  const size_t n_odom = std::min({a.odom.size(), b.odom.size(), c.odom.size()});
-  ASSERT_GE(n_odom, kScans);
-  for (size_t k = 0; k < n_truth; ++k) {
-    ASSERT_EQ(a.truth[k].pose.pose.position.x, b.truth[k].pose.pose.position.x) << k;
-    ASSERT_EQ(a.truth[k].pose.pose.orientation.z, b.truth[k].pose.pose.orientation.z) << k;
-    ASSERT_EQ(a.truth[k].pose.pose.position.x, c.truth[k].pose.pose.position.x) << k;
+  const auto b_truth = by_stamp(b.truth), c_truth = by_stamp(c.truth);
+  size_t truth_compared = 0;
+  for (const auto& m : a.truth) {
+    const auto ib = b_truth.find(m.header.stamp.toNSec());
+    const auto ic = c_truth.find(m.header.stamp.toNSec());
+    if (ib == b_truth.end() || ic == c_truth.end()) continue;
+    ASSERT_EQ(m.pose.pose.position.x, b.truth[ib->second].pose.pose.position.x);
+    ASSERT_EQ(m.pose.pose.orientation.z, b.truth[ib->second].pose.pose.orientation.z);
+    ASSERT_EQ(m.pose.pose.position.x, c.truth[ic->second].pose.pose.position.x);
+    ++truth_compared;
   }
-  size_t odom_differ = 0;
-  for (size_t k = 0; k < n_odom; ++k) {
-    ASSERT_EQ(a.odom[k].pose.pose.position.x, b.odom[k].pose.pose.position.x) << k;
-    ASSERT_EQ(a.odom[k].pose.pose.position.y, b.odom[k].pose.pose.position.y) << k;
-    odom_differ += a.odom[k].pose.pose.position.x != c.odom[k].pose.pose.position.x;
+  const auto b_odom = by_stamp(b.odom), c_odom = by_stamp(c.odom);
+  size_t odom_compared = 0, odom_differ = 0;
+  for (const auto& m : a.odom) {
+    const auto ib = b_odom.find(m.header.stamp.toNSec());
+    const auto ic = c_odom.find(m.header.stamp.toNSec());
+    if (ib == b_odom.end() || ic == c_odom.end()) continue;
+    ASSERT_EQ(m.pose.pose.position.x, b.odom[ib->second].pose.pose.position.x);
+    ASSERT_EQ(m.pose.pose.position.y, b.odom[ib->second].pose.pose.position.y);
+    odom_differ += m.pose.pose.position.x != c.odom[ic->second].pose.pose.position.x;
+    ++odom_compared;
   }
-  std::printf(
-      "[metrics] scans %zu truth %zu odom %zu; the other seed differs in %zu scans, %zu odom\n",
-      kScans, n_truth, n_odom, scans_differ, odom_differ);
-  EXPECT_EQ(scans_differ, kScans);          // every scan has its own noise
-  EXPECT_GE(odom_differ, n_odom * 9 / 10);  // all but the first messages (the car at rest)
+  std::printf("[metrics] compared %zu scans, %zu truth, %zu odometry messages; the other seed "
+              "differs in %zu scans, %zu odometry\n",
+              scans_compared, truth_compared, odom_compared, scans_differ, odom_differ);
+  EXPECT_GE(scans_compared, kScans * 3 / 4);
+  EXPECT_GE(odom_compared, kScans * 3 / 4);
+  EXPECT_GE(truth_compared, kScans * 3 / 4);
+  EXPECT_EQ(scans_differ, scans_compared);         // every scan has its own noise
+  EXPECT_GE(odom_differ, odom_compared * 9 / 10);  // all but the first (the car at rest)
 }
 
 }  // namespace

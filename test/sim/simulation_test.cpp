@@ -205,6 +205,27 @@ TEST(Simulation, StopsAtWallsInsteadOfDrivingThrough) {
   EXPECT_LT(sim.truth().y, 1.5 - 0.5);  // it did get close to the wall
 }
 
+// Kidnapping moves the truth but not the odometry; the car then drives the route again.
+TEST(Simulation, TeleportMovesTheCarNotTheOdometry) {
+  Simulation sim(SmallMap(), LoadRoute(kRoute), Options(OdometryCondition::kNone));
+  for (int k = 0; k < 200; ++k) sim.Step();
+  const Pose2 odom = sim.odom_pose();
+  EXPECT_FALSE(sim.Teleport(Pose2{-100.0, 0.0, 0.0}));
+  EXPECT_FALSE(sim.Teleport(Pose2{std::nan(""), 1.5, 0.0}));
+  ASSERT_TRUE(sim.Teleport(Pose2{9.0, 4.0, 0.5 * kPi}));  // on the route's right side
+  EXPECT_EQ(sim.truth().x, 9.0);
+  EXPECT_EQ(sim.true_speed(), 0.0);
+  EXPECT_EQ(sim.odom_pose().x, odom.x);
+  for (int k = 0; k < 200 * 5; ++k) sim.Step();
+  EXPECT_GT(sim.truth().y, 5.0);  // drove on up the right side
+  EXPECT_LT(sim.pursuit()->cross_track_error(), 0.5);
+  EXPECT_EQ(sim.collisions(), 0);
+  const ScanView v = sim.scan_view();
+  EXPECT_EQ(v.count, 1081);
+  EXPECT_EQ(v.ranges, sim.scan().data());
+  EXPECT_NEAR(v.angle_max - v.angle_min, 1.5 * kPi, 1e-5);
+}
+
 TEST(Simulation, SteeringForYawRate) {
   EXPECT_NEAR(SteeringForYawRate(1.0, 1.0, 0.325, 0.0), std::atan(0.325), 1e-12);
   EXPECT_NEAR(SteeringForYawRate(-1.0, 1.0, 0.325, 0.0), -std::atan(0.325), 1e-12);

@@ -18,8 +18,27 @@
 
 namespace racecar_mcl {
 
+/// Recovery from a wrong estimate (kidnapping, a bad initial pose): augmented MCL's short- and
+/// long-term averages of the measurement likelihood, kept in the log domain per beam. A
+/// 61-beam scan likelihood varies by e^10 from scan to scan while tracking, so the linear ratio
+/// w_fast / w_slow of Thrun's formulation would inject all the time; per-beam log averages
+/// vary by a few tenths of a nat while tracking and drop by several nats when lost.
+/// Lost when ell_fast < ell_slow - lost_drop; while lost, each correction replaces
+/// inject_fraction of the particles by poses drawn from the free space and kept by how well
+/// their scans match the map (candidates_per_particle candidates per injected particle).
+struct RecoveryOptions {
+  bool enabled = true;
+  double alpha_slow = 0.001;  ///< in (0, 1): long-term average's rate per correction
+  double alpha_fast = 0.1;    ///< in (alpha_slow, 1]: short-term average's rate
+  double lost_drop = 1.0;     ///< [nats per beam] > 0
+  double inject_fraction = 0.1;     ///< in (0, 1]
+  int candidates_per_particle = 10;  ///< in [1, 1000]
+  void Validate() const;
+};
+
 struct LocalizerOptions {
   ParticleFilterOptions filter;
+  RecoveryOptions recovery;
   MotionModelOptions motion;
   BeamModelOptions beam;  ///< beam.max_range is also the raycasting range
   ScanOptions scan;
@@ -70,6 +89,8 @@ struct LocalizerCounters {
   uint64_t stationary_skips = 0;      ///< scans not folded in: robot not moved enough
   uint64_t initial_poses_rejected = 0;
   uint64_t beams_dropped = 0;  ///< NaN, -inf, 0, below range_min (summed over scans)
+  uint64_t lost_events = 0;    ///< transitions into the lost state
+  uint64_t injected_particles = 0;
 };
 
 /// What one scan did.
@@ -91,6 +112,13 @@ struct UpdateResult {
   /// Effective sample size of the corrected weights before resampling, in [1, particles]
   /// (kUpdated only, else NaN): how well the cloud explains the scan.
   double ess = std::numeric_limits<double>::quiet_NaN();
+  /// The scan's log-likelihood per beam under the predicted cloud and its short- and long-term
+  /// averages [nats] (kUpdated only, else NaN); see RecoveryOptions.
+  double log_likelihood = std::numeric_limits<double>::quiet_NaN();
+  double log_likelihood_fast = std::numeric_limits<double>::quiet_NaN();
+  double log_likelihood_slow = std::numeric_limits<double>::quiet_NaN();
+  bool lost = false;  ///< after this update
+  int injected = 0;   ///< particles replaced by recovery in this update
 };
 
 /// Not thread-safe by itself: the ROS layer serialises calls (see ros/localizer.h).
@@ -132,6 +160,8 @@ class LocalizerCore {
   /// Spreads particles uniformly over the free space of the map (false without a map).
   bool SetGlobal();
   bool initialized() const { return initialized_; }
+  /// In the lost state (see RecoveryOptions), as of the last correction.
+  bool lost() const { return lost_; }
 
   /// One scan: `scan` as received, `mount` the laser in base_link at the scan time (from tf),
   /// `upside_down` when the laser's z axis points down in base_link (beam angles then turn the
@@ -175,6 +205,16 @@ class LocalizerCore {
   SensorOffset mount_;
   std::vector<float> corrected_ranges_;       // the last corrected scan's kept ranges
   mutable Eigen::MatrixXf agreement_ranges_;  // ScanAgreement's scratch
+  void ResetLikelihoodAverages();
+  int Recover(Rng& rng);  // returns the number of particles injected
+  std::vector<int64_t> free_cells_;  // of map_, for recovery candidates
+  bool has_averages_ = false;
+  double ell_fast_ = 0.0, ell_slow_ = 0.0;
+  bool lost_ = false;
+  uint64_t recoveries_ = 0;
+  Eigen::Matrix3Xf candidates_, picked_;  // recovery scratch (allocated when first lost)
+  Eigen::VectorXd candidate_loglik_, candidate_weights_, candidate_cumulative_;
+  Eigen::VectorXi candidate_indices_;
   bool initialized_ = false;
   bool has_pending_pose_ = false;
   Pose2 pending_pose_;

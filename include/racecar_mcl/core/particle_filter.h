@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 
 #include "racecar_mcl/core/estimation.h"
@@ -74,8 +75,13 @@ class ParticleFilter {
   /// Resamples when ESS / N < resample_threshold; returns whether it did. Weights become
   /// uniform after resampling.
   bool ResampleIfNeeded();
-  /// Resamples now.
-  void Resample();
+  /// Resamples now. `injected` (optional): poses that then replace as many resampled
+  /// particles, in evenly spread slots (recovery).
+  void Resample(const Eigen::Ref<const Eigen::Matrix3Xf>* injected = nullptr);
+
+  /// log p(scan | particles before the last accepted Correct): the log of the prior-weighted
+  /// mean likelihood, log sum_i w_i L_i (augmented MCL's w_avg, in the log domain). NaN before.
+  double last_log_marginal() const { return last_log_marginal_; }
 
   /// The weighted mean and covariance of the particles, and the ESS.
   PoseEstimate Estimate() const { return WeightedEstimate(particles_, weights_); }
@@ -90,6 +96,7 @@ class ParticleFilter {
 
  private:
   void SetUniformWeights();
+  static double LogSumExp(const Eigen::VectorXd& v);
 
   ParticleFilterOptions options_;
   std::unique_ptr<ThreadPool> pool_;
@@ -103,6 +110,7 @@ class ParticleFilter {
   uint64_t predictions_ = 0;
   uint64_t resamplings_ = 0;
   uint64_t initialisations_ = 0;
+  double last_log_marginal_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace racecar_mcl

@@ -21,7 +21,10 @@ struct SimulatorSettings {
   /// Sim seconds per wall second (> 0), or 0 for as fast as possible.
   double rate = 1.0;
   bool publish_clock = true;  ///< publish /clock (the launch file must set /use_sim_time)
-  double start_time = 1.0;    ///< [s] ROS time of tick 0 when publishing /clock
+  /// [s] ROS time of tick 0: with /clock, or without it when set explicitly (start_time_set);
+  /// otherwise the wall clock at start-up.
+  double start_time = 1.0;
+  bool start_time_set = false;
   double duration = 0.0;      ///< [s] of sim time, then stop stepping; 0: run forever
   /// Latched std_msgs/Bool topics (the localizer's and the evaluator's ~ready) that must all
   /// read true before the first step: no scan is lost to a localizer still building its map.

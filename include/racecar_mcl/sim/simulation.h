@@ -11,6 +11,7 @@
 #include "racecar_mcl/core/occupancy_grid.h"
 #include "racecar_mcl/core/pose2.h"
 #include "racecar_mcl/core/random.h"
+#include "racecar_mcl/core/scan.h"
 #include "racecar_mcl/sim/lidar_sim.h"
 #include "racecar_mcl/sim/odometry_noise.h"
 #include "racecar_mcl/sim/pure_pursuit.h"
@@ -69,6 +70,16 @@ class Simulation {
 
   /// Advances one tick (1 / step_rate s) and prepares the outputs due at the new tick.
   void Step();
+
+  /// Kidnapping: puts the car at `pose` (map frame [m, rad]) at rest, without telling the
+  /// odometry (it keeps integrating from where it was). The route follower searches the whole
+  /// route again. Returns false, changing nothing, for a pose that is not finite or not in a
+  /// free cell.
+  bool Teleport(const Pose2& pose);
+
+  /// A ready-made scan message view of scan() with the lidar's geometry (valid until the next
+  /// Step()).
+  ScanView scan_view() const;
 
   int64_t tick() const { return tick_; }
   /// [s] since the start.

@@ -1,0 +1,222 @@
+// global_bench: seeded simulator trials of global localization, kidnapping and false "lost"
+// events, with the localizer's core and the simulator's (no ROS master), on one map:
+//   global_bench --map maps/basement.yaml --params cfg/sim.yaml [--runs 20] [--kidnap-runs 20]
+//                [--global-particles 100000] [--particles 4000] [--seconds 15]
+//                [--tracking-seconds 60] [--threads 0] [--out results/global_localization.json]
+// Global trial: the car starts at a random point of the route, the filter uniform over the free
+// space; success when the estimate is within 0.25 m and 0.25 rad (amcl's global-localization
+// test threshold), held for 1 s, within 10 s of driving.
+// Kidnap trial: started 0.3 m off the truth; after 10 s the car is teleported to the route
+// point farthest away among those >= 5 m off and turned >= 90 degrees; success when back within
+// 0.25 m and 0.25 rad, held for 1 s, within 10 s.
+// Tracking trials (false lost events): 60 s from a good start under each odometry condition;
+// every transition into the lost state counts.
+// Prints a table and writes the JSON summary (runs, successes, median_converge_s, kidnap_runs,
+// kidnap_successes, median_recover_s, false_lost_events, per-run details).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench_util.h"
+#include "racecar_mcl/core/localizer_core.h"
+#include "racecar_mcl/core/map_loader.h"
+#include "racecar_mcl/ros/param_read.h"
+#include "racecar_mcl/ros/params.h"
+#include "racecar_mcl/sim/metrics.h"
+#include "racecar_mcl/sim/pose_error.h"
+#include "racecar_mcl/sim/simulation.h"
+
+namespace racecar_mcl {
+namespace {
+
+constexpr double kXy = 0.25, kYaw = 0.25, kHold = 1.0, kLimit = 10.0;
+
+struct Setup {
+  std::shared_ptr<const OccupancyGrid> grid;
+  std::vector<sim::Waypoint> route;
+  LocalizerOptions options;
+  std::shared_ptr<const MapBundle> bundle;
+};
+
+struct Trial {
+  double converge_s = std::nan("");  // since the start (global) or the teleport (kidnap)
+  long lost_events = 0;
+  long injected = 0;
+  double update_ms_p50 = 0.0;
+};
+
+/// A pose on the route at arc length s, heading along it.
+Pose2 RoutePose(const sim::PurePursuit& route, double s) {
+  const sim::Waypoint a = route.PointAt(s), b = route.PointAt(s + 0.2);
+  return Pose2{a.x, a.y, std::atan2(b.y - a.y, b.x - a.x)};
+}
+
+/// Runs one trial for `seconds` of sim time. `global`: uniform start; else a Gaussian 0.3 m off.
+/// `kidnap_at` > 0: teleport then and time the recovery from there.
+Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, bool global,
+          double seconds, double kidnap_at, int particles) {
+  sim::SimulationOptions so;
+  so.seed = seed;
+  so.odometry.condition = condition;
+  sim::PurePursuit route(setup.route, sim::PurePursuit::Options());
+  Rng rng(seed, 77);
+  const Pose2 start = RoutePose(route, rng.Uniform() * route.length());
+  sim::Simulation sim(setup.grid, setup.route, so, start);
+  LocalizerOptions o = setup.options;
+  o.filter.particles = particles;
+  o.filter.seed = seed;
+  LocalizerCore core(o);
+  core.SetMap(setup.bundle);
+  std::string why;
+  if (global) {
+    core.SetGlobal();
+  } else {
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    cov.diagonal() << 0.09, 0.09, 0.03;
+    core.SetInitialPose(Pose2{start.x + 0.2, start.y - 0.2, start.theta + 0.1}, cov, &why);
+  }
+  std::vector<double> t, ms;
+  std::vector<bool> good;
+  bool kidnapped = false;
+  double kidnap_time = 0.0;
+  const SensorOffset mount{static_cast<float>(so.laser_mount.x),
+                           static_cast<float>(so.laser_mount.y),
+                           static_cast<float>(so.laser_mount.theta)};
+  Trial trial;
+  while (sim.time() < seconds) {
+    sim.Step();
+    if (kidnap_at > 0.0 && !kidnapped && sim.time() >= kidnap_at) {
+      // The route point farthest from here among those >= 5 m away and turned >= 90 degrees.
+      const Pose2 now = sim.truth();
+      Pose2 best = now;
+      double best_d = -1.0;
+      for (double s = 0.0; s < route.length(); s += 0.5) {
+        const Pose2 p = RoutePose(route, s);
+        const double d = std::hypot(p.x - now.x, p.y - now.y);
+        if (d >= 5.0 && std::abs(WrapAngle(p.theta - now.theta)) >= 0.5 * kPi && d > best_d) {
+          best = p;
+          best_d = d;
+        }
+      }
+      if (best_d > 0.0 && sim.Teleport(best)) {
+        kidnapped = true;
+        kidnap_time = sim.time();
+        t.clear();
+        good.clear();
+      }
+    }
+    if (!sim.scan_due()) continue;
+    const double t0 = bench::Now();
+    const UpdateResult r = core.ProcessScan(sim.scan_view(), mount, false, sim.odom_pose(),
+                                            100.0 + sim.time());
+    ms.push_back((bench::Now() - t0) * 1e3);
+    if (r.status != UpdateResult::Status::kUpdated && r.status != UpdateResult::Status::kStationary)
+      continue;
+    trial.injected += r.injected;
+    if (kidnap_at > 0.0 && !kidnapped) continue;
+    const sim::PoseError e = sim::ComputePoseError(sim.truth(), core.estimate().mean);
+    t.push_back(sim.time() - kidnap_time);
+    good.push_back(e.distance < kXy && std::abs(e.theta) < kYaw);
+  }
+  trial.converge_s = sim::FirstHeldTime(t, good, kHold);
+  trial.lost_events = static_cast<long>(core.counters().lost_events);
+  trial.update_ms_p50 = sim::Percentile(ms, 50.0);
+  return trial;
+}
+
+double Median(std::vector<double> v) { return sim::Percentile(std::move(v), 50.0); }
+
+int Main(int argc, char** argv) {
+  const bench::Flags flags(argc, argv);
+  flags.Check({"map", "params", "runs", "kidnap-runs", "global-particles", "particles",
+               "seconds", "tracking-seconds", "threads", "out"});
+  const std::string map = flags.Get("map", "maps/basement.yaml");
+  Setup setup;
+  const ros_glue::YamlParams file = flags.Has("params")
+                                        ? ros_glue::YamlParams(flags.Get("params", ""))
+                                        : ros_glue::YamlParams::FromText("", "defaults");
+  const ros_glue::YamlParams top = ros_glue::YamlParams::FromText(
+      "map_file: \"" + map + "\"\nthreads: " + std::to_string(flags.GetInt("threads", 0)),
+      "the command line");
+  ros_glue::RosSettings ros;
+  ros_glue::LoadParameters(ros_glue::LayeredParams(top, file), &setup.options, &ros);
+  setup.grid = std::make_shared<const OccupancyGrid>(LoadMap(map));
+  std::string route_file = map.substr(0, map.size() - 5) + ".route.yaml";
+  setup.route = sim::LoadRoute(route_file);
+  setup.bundle = BuildMapBundle(setup.grid, setup.options);
+  const int runs = flags.GetInt("runs", 20), kidnap_runs = flags.GetInt("kidnap-runs", 20);
+  const int global_particles = flags.GetInt("global-particles", 100000);
+  const int particles = flags.GetInt("particles", setup.options.filter.particles);
+  const double seconds = flags.GetDouble("seconds", 15.0);
+  const double tracking = flags.GetDouble("tracking-seconds", 60.0);
+
+  std::string details = "[";
+  std::vector<double> converge, recover;
+  int successes = 0, kidnap_successes = 0;
+  long false_lost = 0;
+  std::printf("%-8s %5s %10s %9s %9s\n", "trial", "seed", "converge_s", "lost_ev", "p50_ms");
+  auto record = [&](const char* kind, int seed, const Trial& tr, const char* condition) {
+    std::printf("%-8s %5d %10s %9ld %9.2f\n", kind, seed,
+                std::isfinite(tr.converge_s) ? std::to_string(tr.converge_s).c_str() : "never",
+                tr.lost_events, tr.update_ms_p50);
+    std::fflush(stdout);
+    bench::JsonLine j;
+    j.Add("kind", kind).Add("seed", seed).Add("condition", condition);
+    j.Add("converge_s", tr.converge_s).Add("lost_events", int64_t{tr.lost_events});
+    j.Add("injected", int64_t{tr.injected}).Add("update_ms_p50", tr.update_ms_p50);
+    details += (details.size() > 1 ? ", " : "") + j.str();
+  };
+  for (int k = 1; k <= runs; ++k) {
+    const Trial tr = Run(setup, k, sim::OdometryCondition::kGaussian, true, seconds, 0.0,
+                         global_particles);
+    if (std::isfinite(tr.converge_s)) converge.push_back(tr.converge_s);
+    successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
+    record("global", k, tr, "gaussian");
+  }
+  for (int k = 1; k <= kidnap_runs; ++k) {
+    const Trial tr = Run(setup, 100 + k, sim::OdometryCondition::kGaussian, false,
+                         10.0 + seconds, 10.0, particles);
+    if (std::isfinite(tr.converge_s)) recover.push_back(tr.converge_s);
+    kidnap_successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
+    record("kidnap", 100 + k, tr, "gaussian");
+  }
+  const sim::OdometryCondition conditions[] = {sim::OdometryCondition::kNone,
+                                               sim::OdometryCondition::kGaussian,
+                                               sim::OdometryCondition::kDrift};
+  for (const auto c : conditions) {
+    const Trial tr = Run(setup, 200, c, false, tracking, 0.0, particles);
+    false_lost += tr.lost_events;
+    record("tracking", 200, tr, sim::ToString(c));
+  }
+  details += "]";
+  bench::JsonLine summary;
+  summary.Add("tool", "global_bench").Add("map", map).Add("cpu", bench::CpuName());
+  summary.Add("global_particles", global_particles).Add("particles", particles);
+  summary.Add("runs", runs).Add("successes", successes);
+  summary.Add("median_converge_s", converge.empty() ? std::nan("") : Median(converge));
+  summary.Add("kidnap_runs", kidnap_runs).Add("kidnap_successes", kidnap_successes);
+  summary.Add("median_recover_s", recover.empty() ? std::nan("") : Median(recover));
+  summary.Add("false_lost_events", int64_t{false_lost});
+  std::string json = summary.str();
+  json = json.substr(0, json.size() - 1) + ", \"trials\": " + details + "}";
+  const std::string out = flags.Get("out", "results/global_localization.json");
+  std::ofstream(out) << json << "\n";
+  std::printf("global: %d/%d within %.2f m / %.2f rad in <= %.0f s (median %.2f s); kidnap: %d/%d "
+              "recovered in <= %.0f s (median %.2f s); false lost events: %ld -> %s\n",
+              successes, runs, kXy, kYaw, kLimit, converge.empty() ? NAN : Median(converge),
+              kidnap_successes, kidnap_runs, kLimit, recover.empty() ? NAN : Median(recover),
+              false_lost, out.c_str());
+  std::printf("%s\n", summary.str().c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace racecar_mcl
+
+int main(int argc, char** argv) {
+  return racecar_mcl::bench::Main("global_bench", racecar_mcl::Main, argc, argv);
+}
