@@ -75,3 +75,12 @@ max_odom_jump_angle: 1.0     # [rad] likewise for a turn
 max_initial_pose_distance: 1000.0  # [m] initial poses farther from the map are refused
 update_min_d: 0.01           # [m] correct only after moving this far since the last correction
 update_min_a: 0.01           # [rad] ... or turning this much (a parked car keeps its cloud)
+
+# --- Recovery (augmented MCL: lost when the short-term average of the per-beam scan
+# log-likelihood falls this far below the long-term one; then particles are injected) ---
+recovery: true
+recovery_alpha_slow: 0.001   # long-term average's rate per correction, in (0, 1)
+recovery_alpha_fast: 0.1     # short-term average's rate, in (alpha_slow, 1]
+recovery_lost_drop: 1.0      # [nats per beam] lost below long-term minus this
+recovery_inject_fraction: 0.1  # share of the particles replaced per correction while lost
+recovery_candidates: 50      # free-space candidates scored per injected particle

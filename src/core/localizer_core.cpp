@@ -255,8 +255,8 @@ int LocalizerCore::Recover(Rng& rng) {
   candidates_.resize(3, c);
   const OccupancyGrid& grid = *map_->grid;
   for (int64_t i = 0; i < c; ++i) {
-    const int64_t cell = free_cells_[static_cast<size_t>(rng.Uniform() * free_cells_.size()) %
-                                     free_cells_.size()];
+    const int64_t cell =
+        free_cells_[static_cast<size_t>(rng.Uniform() * free_cells_.size()) % free_cells_.size()];
     double wx, wy;
     grid.GridToWorld(static_cast<double>(cell % grid.width()) + rng.Uniform(),
                      static_cast<double>(cell / grid.width()) + rng.Uniform(), &wx, &wy);
@@ -272,11 +272,11 @@ int LocalizerCore::Recover(Rng& rng) {
     filter_->Resample();
     return 0;
   }
+  candidate_indices_.resize(k);  // k systematic draws among the c candidates
   racecar_mcl::Resample(ResamplingMethod::kSystematic, candidate_weights_, rng,
                         candidate_cumulative_, candidate_indices_);
   picked_.resize(3, k);
-  // candidate_indices_ holds c draws; take k of them evenly.
-  for (int64_t j = 0; j < k; ++j) picked_.col(j) = candidates_.col(candidate_indices_[j * c / k]);
+  for (int64_t j = 0; j < k; ++j) picked_.col(j) = candidates_.col(candidate_indices_[j]);
   const Eigen::Ref<const Eigen::Matrix3Xf> injected(picked_);
   filter_->Resample(&injected);
   return static_cast<int>(k);
@@ -359,8 +359,8 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     r.status = Status::kUpdated;
     r.ess = filter_->ess();
     // Per-beam log-likelihood, squash undone (the beam count and squash then do not matter).
-    const double ell = filter_->last_log_marginal() * options_.beam.squash /
-                       std::max<int>(1, beams_.size());
+    const double ell =
+        filter_->last_log_marginal() * options_.beam.squash / std::max<int>(1, beams_.size());
     const RecoveryOptions& ro = options_.recovery;
     if (!has_averages_) {
       ell_fast_ = ell_slow_ = ell;

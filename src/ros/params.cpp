@@ -134,6 +134,13 @@ void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings*
   Read(pnh, "max_initial_pose_distance", &core->max_initial_pose_distance);
   Read(pnh, "update_min_d", &core->update_min_distance);
   Read(pnh, "update_min_a", &core->update_min_angle);
+  RecoveryOptions& rec = core->recovery;
+  Read(pnh, "recovery", &rec.enabled);
+  Read(pnh, "recovery_alpha_slow", &rec.alpha_slow);
+  Read(pnh, "recovery_alpha_fast", &rec.alpha_fast);
+  Read(pnh, "recovery_lost_drop", &rec.lost_drop);
+  Read(pnh, "recovery_inject_fraction", &rec.inject_fraction);
+  Read(pnh, "recovery_candidates", &rec.candidates_per_particle);
   core->Validate();
 }
 

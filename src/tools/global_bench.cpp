@@ -3,6 +3,7 @@
 //   global_bench --map maps/basement.yaml --params cfg/sim.yaml [--runs 20] [--kidnap-runs 20]
 //                [--global-particles 100000] [--particles 4000] [--seconds 15]
 //                [--tracking-seconds 60] [--threads 0] [--out results/global_localization.json]
+//                [--set '{recovery_inject_fraction: 0.2}']
 // Global trial: the car starts at a random point of the route, the filter uniform over the free
 // space; success when the estimate is within 0.25 m and 0.25 rad (amcl's global-localization
 // test threshold), held for 1 s, within 10 s of driving.
@@ -111,8 +112,8 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
     }
     if (!sim.scan_due()) continue;
     const double t0 = bench::Now();
-    const UpdateResult r = core.ProcessScan(sim.scan_view(), mount, false, sim.odom_pose(),
-                                            100.0 + sim.time());
+    const UpdateResult r =
+        core.ProcessScan(sim.scan_view(), mount, false, sim.odom_pose(), 100.0 + sim.time());
     ms.push_back((bench::Now() - t0) * 1e3);
     if (r.status != UpdateResult::Status::kUpdated && r.status != UpdateResult::Status::kStationary)
       continue;
@@ -132,8 +133,8 @@ double Median(std::vector<double> v) { return sim::Percentile(std::move(v), 50.0
 
 int Main(int argc, char** argv) {
   const bench::Flags flags(argc, argv);
-  flags.Check({"map", "params", "runs", "kidnap-runs", "global-particles", "particles",
-               "seconds", "tracking-seconds", "threads", "out"});
+  flags.Check({"map", "params", "runs", "kidnap-runs", "global-particles", "particles", "seconds",
+               "tracking-seconds", "threads", "out", "set"});
   const std::string map = flags.Get("map", "maps/basement.yaml");
   Setup setup;
   const ros_glue::YamlParams file = flags.Has("params")
@@ -142,8 +143,10 @@ int Main(int argc, char** argv) {
   const ros_glue::YamlParams top = ros_glue::YamlParams::FromText(
       "map_file: \"" + map + "\"\nthreads: " + std::to_string(flags.GetInt("threads", 0)),
       "the command line");
+  const ros_glue::YamlParams set = ros_glue::YamlParams::FromText(flags.Get("set", ""), "--set");
   ros_glue::RosSettings ros;
-  ros_glue::LoadParameters(ros_glue::LayeredParams(top, file), &setup.options, &ros);
+  const ros_glue::LayeredParams lower(top, file);
+  ros_glue::LoadParameters(ros_glue::LayeredParams(set, lower), &setup.options, &ros);
   setup.grid = std::make_shared<const OccupancyGrid>(LoadMap(map));
   std::string route_file = map.substr(0, map.size() - 5) + ".route.yaml";
   setup.route = sim::LoadRoute(route_file);
@@ -171,15 +174,15 @@ int Main(int argc, char** argv) {
     details += (details.size() > 1 ? ", " : "") + j.str();
   };
   for (int k = 1; k <= runs; ++k) {
-    const Trial tr = Run(setup, k, sim::OdometryCondition::kGaussian, true, seconds, 0.0,
-                         global_particles);
+    const Trial tr =
+        Run(setup, k, sim::OdometryCondition::kGaussian, true, seconds, 0.0, global_particles);
     if (std::isfinite(tr.converge_s)) converge.push_back(tr.converge_s);
     successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
     record("global", k, tr, "gaussian");
   }
   for (int k = 1; k <= kidnap_runs; ++k) {
-    const Trial tr = Run(setup, 100 + k, sim::OdometryCondition::kGaussian, false,
-                         10.0 + seconds, 10.0, particles);
+    const Trial tr = Run(setup, 100 + k, sim::OdometryCondition::kGaussian, false, 10.0 + seconds,
+                         10.0, particles);
     if (std::isfinite(tr.converge_s)) recover.push_back(tr.converge_s);
     kidnap_successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
     record("kidnap", 100 + k, tr, "gaussian");
@@ -205,11 +208,12 @@ int Main(int argc, char** argv) {
   json = json.substr(0, json.size() - 1) + ", \"trials\": " + details + "}";
   const std::string out = flags.Get("out", "results/global_localization.json");
   std::ofstream(out) << json << "\n";
-  std::printf("global: %d/%d within %.2f m / %.2f rad in <= %.0f s (median %.2f s); kidnap: %d/%d "
-              "recovered in <= %.0f s (median %.2f s); false lost events: %ld -> %s\n",
-              successes, runs, kXy, kYaw, kLimit, converge.empty() ? NAN : Median(converge),
-              kidnap_successes, kidnap_runs, kLimit, recover.empty() ? NAN : Median(recover),
-              false_lost, out.c_str());
+  std::printf(
+      "global: %d/%d within %.2f m / %.2f rad in <= %.0f s (median %.2f s); kidnap: %d/%d "
+      "recovered in <= %.0f s (median %.2f s); false lost events: %ld -> %s\n",
+      successes, runs, kXy, kYaw, kLimit, converge.empty() ? NAN : Median(converge),
+      kidnap_successes, kidnap_runs, kLimit, recover.empty() ? NAN : Median(recover), false_lost,
+      out.c_str());
   std::printf("%s\n", summary.str().c_str());
   return 0;
 }

@@ -50,7 +50,7 @@ TEST(Metrics, NeedsTheWholeHoldWindow) {
   const Metrics m = ComputeMetrics(s, o);
   ASSERT_TRUE(m.converged);
   EXPECT_NEAR(m.converge_s, 5.025, 1e-9);  // [2, 6] contains 5.0; [5.025, 9.025] is clean
-  o.converge_hold = 5.0;  // no clean 5 s window left after 5.0
+  o.converge_hold = 5.0;                   // no clean 5 s window left after 5.0
   EXPECT_FALSE(ComputeMetrics(s, o).converged);
 }
 

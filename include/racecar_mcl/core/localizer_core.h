@@ -28,11 +28,11 @@ namespace racecar_mcl {
 /// their scans match the map (candidates_per_particle candidates per injected particle).
 struct RecoveryOptions {
   bool enabled = true;
-  double alpha_slow = 0.001;  ///< in (0, 1): long-term average's rate per correction
-  double alpha_fast = 0.1;    ///< in (alpha_slow, 1]: short-term average's rate
-  double lost_drop = 1.0;     ///< [nats per beam] > 0
-  double inject_fraction = 0.1;     ///< in (0, 1]
-  int candidates_per_particle = 10;  ///< in [1, 1000]
+  double alpha_slow = 0.001;         ///< in (0, 1): long-term average's rate per correction
+  double alpha_fast = 0.1;           ///< in (alpha_slow, 1]: short-term average's rate
+  double lost_drop = 1.0;            ///< [nats per beam] > 0
+  double inject_fraction = 0.1;      ///< in (0, 1]
+  int candidates_per_particle = 50;  ///< in [1, 1000]
   void Validate() const;
 };
 
@@ -206,7 +206,7 @@ class LocalizerCore {
   std::vector<float> corrected_ranges_;       // the last corrected scan's kept ranges
   mutable Eigen::MatrixXf agreement_ranges_;  // ScanAgreement's scratch
   void ResetLikelihoodAverages();
-  int Recover(Rng& rng);  // returns the number of particles injected
+  int Recover(Rng& rng);             // returns the number of particles injected
   std::vector<int64_t> free_cells_;  // of map_, for recovery candidates
   bool has_averages_ = false;
   double ell_fast_ = 0.0, ell_slow_ = 0.0;

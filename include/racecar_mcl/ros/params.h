@@ -50,6 +50,8 @@ struct RosSettings {
 ///     unknown_is_occupied, lut_max_memory_mb
 ///   robustness: max_odom_jump, max_odom_jump_angle, max_initial_pose_distance,
 ///     update_min_d, update_min_a (amcl's names)
+///   recovery: recovery (bool), recovery_alpha_slow, recovery_alpha_fast, recovery_lost_drop,
+///     recovery_inject_fraction, recovery_candidates (core RecoveryOptions)
 /// Throws std::invalid_argument naming the parameter for a wrong type or an unknown enum value
 /// (range checks are the options' own Validate()).
 void LoadParameters(const ros::NodeHandle& pnh, LocalizerOptions* core, RosSettings* ros);
