@@ -30,6 +30,14 @@ initial_cov_aa: 0.07         # [rad^2] variance of yaw
 
 # --- Particle filter ---
 particles: 4000
+# KLD sampling (Fox 2003): after each resampling the count the posterior needs, within
+# [min_particles, max_particles]; a global initialisation (service, /clicked_point) uses
+# max_particles, an initial pose `particles`. max_particles 0: always `particles`.
+min_particles: 0              # 0: `particles` (a converged filter keeps at least that many)
+max_particles: 100000
+kld_err: 0.01                # allowed KL divergence
+kld_z: 2.326                 # normal quantile of the bound's confidence (0.99); amcl's kld_z
+                             # parameter takes 0.99 itself there, which is not a quantile
 resample_threshold: 0.5      # resample when ESS / N falls below this, in (0, 1]
 resampling: systematic       # systematic | multinomial
 seed: 1                      # same seed, same run (on any number of threads)

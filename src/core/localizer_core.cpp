@@ -48,6 +48,10 @@ void RecoveryOptions::Validate() const {
     throw std::invalid_argument("recovery candidates_per_particle must be in [1, 1000], got " +
                                 std::to_string(candidates_per_particle));
   }
+  if (global_candidates < 0 || global_candidates > 1000) {
+    throw std::invalid_argument("recovery global_candidates must be in [0, 1000], got " +
+                                std::to_string(global_candidates));
+  }
 }
 
 void LocalizerOptions::Validate() const {
@@ -220,6 +224,8 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
 void LocalizerCore::ApplyInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov) {
   filter_->InitGaussian(pose, cov);
   ResetLikelihoodAverages();
+  global_proposal_pending_ = false;
+  global_corrections_ = -1;
   initialized_ = true;
   corrected_since_init_ = false;  // the first scan after a new pose is always folded in
   has_odom_anchor_ = false;       // the pose holds "now": motion counts from the next scan on
@@ -230,6 +236,8 @@ bool LocalizerCore::SetGlobal() {
   if (!map_) return false;
   filter_->InitUniform(*map_->grid);
   ResetLikelihoodAverages();
+  global_proposal_pending_ = options_.recovery.global_candidates > 0;
+  global_corrections_ = 0;
   initialized_ = true;
   corrected_since_init_ = false;
   has_odom_anchor_ = false;
@@ -242,15 +250,9 @@ void LocalizerCore::ResetLikelihoodAverages() {
   lost_ = false;
 }
 
-int LocalizerCore::Recover(Rng& rng) {
-  const RecoveryOptions& ro = options_.recovery;
-  const int64_t n = filter_->size();
-  const int64_t k = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(ro.inject_fraction * n)));
-  const int64_t c = k * ro.candidates_per_particle;
-  if (free_cells_.empty()) {
-    filter_->Resample();
-    return 0;
-  }
+bool LocalizerCore::SampleFromScan(int64_t k, int candidates_per_pose, Rng& rng) {
+  if (free_cells_.empty() || k < 1) return false;
+  const int64_t c = k * candidates_per_pose;
   // Candidates uniform over the free space, headings uniform.
   candidates_.resize(3, c);
   const OccupancyGrid& grid = *map_->grid;
@@ -268,15 +270,23 @@ int LocalizerCore::Recover(Rng& rng) {
   filter_->pool().ParallelFor(c, [&](int64_t begin, int64_t end, int) {
     measurement_(candidates_, begin, end, candidate_loglik_.data() + begin);
   });
-  if (!NormalizeLogWeights(candidate_loglik_, candidate_weights_)) {
-    filter_->Resample();
-    return 0;
-  }
+  if (!NormalizeLogWeights(candidate_loglik_, candidate_weights_)) return false;
   candidate_indices_.resize(k);  // k systematic draws among the c candidates
   racecar_mcl::Resample(ResamplingMethod::kSystematic, candidate_weights_, rng,
                         candidate_cumulative_, candidate_indices_);
   picked_.resize(3, k);
   for (int64_t j = 0; j < k; ++j) picked_.col(j) = candidates_.col(candidate_indices_[j]);
+  return true;
+}
+
+int LocalizerCore::Recover(Rng& rng, double fraction) {
+  const RecoveryOptions& ro = options_.recovery;
+  const int64_t k =
+      std::max<int64_t>(1, static_cast<int64_t>(std::ceil(fraction * filter_->size())));
+  if (!SampleFromScan(k, ro.candidates_per_particle, rng)) {
+    filter_->Resample();
+    return 0;
+  }
   const Eigen::Ref<const Eigen::Matrix3Xf> injected(picked_);
   filter_->Resample(&injected);
   return static_cast<int>(k);
@@ -355,9 +365,30 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
                            prepared_.ranges.end());  // no allocation once grown
   beam_->ObservedRows(prepared_.ranges, &rows_);
   mount_ = mount;
+  if (global_proposal_pending_) {
+    // A global initialisation: draw the cloud from free-space poses kept by how well they
+    // explain this scan (recovery's proposal with the whole cloud), which represents the
+    // posterior after the first scan far better than a uniform cloud weighted by it. This
+    // scan is then accounted for: no correction with it.
+    global_proposal_pending_ = false;
+    Rng rng = Rng::ForStream(options_.filter.seed, 0x61b0, ++recoveries_);
+    if (SampleFromScan(filter_->size(), options_.recovery.global_candidates, rng)) {
+      filter_->Replace(picked_);
+      r.status = Status::kUpdated;
+      ++counters_.updates;
+      estimate_ = filter_->Estimate();
+      map_to_odom_ = Compose(estimate_.mean, Inverse(odom_pose));
+      return r;
+    }
+  }
+  bool estimated_before_resampling = false;
   if (filter_->Correct(measurement_)) {
     r.status = Status::kUpdated;
     r.ess = filter_->ess();
+    // The estimate of the corrected weights, before resampling adds its noise and recovery its
+    // injected particles (weighted only by the next scan).
+    estimate_ = filter_->Estimate();
+    estimated_before_resampling = true;
     // Per-beam log-likelihood, squash undone (the beam count and squash then do not matter).
     const double ell =
         filter_->last_log_marginal() * options_.beam.squash / std::max<int>(1, beams_.size());
@@ -376,9 +407,14 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     r.log_likelihood_fast = ell_fast_;
     r.log_likelihood_slow = ell_slow_;
     r.lost = lost_;
-    if (lost_ && ro.enabled) {
+    // While lost, and for a while after a global initialisation (where a wrong place can
+    // explain the first scans as well as the right one), part of the cloud is redrawn from
+    // scan-matched free-space poses.
+    const bool global_phase = global_corrections_ >= 0 && global_corrections_ < kGlobalPhase;
+    if (global_corrections_ >= 0) ++global_corrections_;
+    if ((lost_ || global_phase) && ro.enabled) {
       Rng rng = Rng::ForStream(options_.filter.seed, 0x7ec0, ++recoveries_);
-      r.injected = Recover(rng);
+      r.injected = Recover(rng, lost_ ? ro.inject_fraction : kGlobalPhaseFraction);
       r.resampled = true;
       counters_.injected_particles += r.injected;
     } else {
@@ -389,7 +425,7 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     ++counters_.corrections_rejected;
     r.status = Status::kCorrectionRejected;
   }
-  estimate_ = filter_->Estimate();
+  if (!estimated_before_resampling) estimate_ = filter_->Estimate();
   map_to_odom_ = Compose(estimate_.mean, Inverse(odom_pose));
   return r;
 }

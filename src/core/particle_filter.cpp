@@ -30,6 +30,32 @@ void ParticleFilterOptions::Validate() const {
     throw std::invalid_argument("particle filter threads must be >= 0 (0 = hardware), got " +
                                 std::to_string(threads));
   }
+  if (max_particles != 0) {
+    if (max_particles > 10000000 || min_particles < 0 || particles < min_count() ||
+        particles > max_particles) {
+      throw std::invalid_argument(
+          "particle filter: need min_particles (0: particles) <= particles <= max_particles <= "
+          "10000000 (or max_particles 0 for a fixed count), got " +
+          std::to_string(min_particles) + ", " + std::to_string(particles) + ", " +
+          std::to_string(max_particles));
+    }
+    if (!(kld_error > 0.0 && kld_error < 1.0) || !(kld_z > 0.0) || !std::isfinite(kld_z) ||
+        !(kld_bin_xy > 0.0) || !std::isfinite(kld_bin_xy) || !(kld_bin_theta > 0.0) ||
+        !std::isfinite(kld_bin_theta)) {
+      throw std::invalid_argument(
+          "particle filter: kld_error must be in (0, 1), kld_z and the bin sizes finite and > 0");
+    }
+  } else if (max_particles < 0) {
+    throw std::invalid_argument("particle filter: max_particles must be >= 0");
+  }
+}
+
+int64_t KldParticleCount(int64_t bins, double error, double z) {
+  if (bins <= 1) return 1;
+  const double k1 = static_cast<double>(bins - 1);
+  const double a = 2.0 / (9.0 * k1);
+  const double b = 1.0 - a + std::sqrt(a) * z;
+  return static_cast<int64_t>(std::ceil(k1 / (2.0 * error) * b * b * b));
 }
 
 ParticleFilter::ParticleFilter(const ParticleFilterOptions& options)
@@ -45,6 +71,56 @@ ParticleFilter::ParticleFilter(const ParticleFilterOptions& options)
   SetUniformWeights();
 }
 
+void ParticleFilter::Resize(int64_t n) {
+  if (n == size()) return;
+  particles_.resize(3, n);
+  resampled_.resize(3, n);
+  log_weights_.resize(n);
+  weights_.resize(n);
+  log_likelihood_.resize(n);
+  cumulative_.resize(n);
+  indices_.resize(n);
+}
+
+void ParticleFilter::Replace(const Eigen::Ref<const Eigen::Matrix3Xf>& poses) {
+  if (poses.cols() < 1) throw std::invalid_argument("ParticleFilter::Replace: no poses");
+  Resize(poses.cols());
+  particles_ = poses;
+  SetUniformWeights();
+}
+
+double ParticleFilter::PositionSpread() const {
+  const int64_t n = size();
+  double mx = 0.0, my = 0.0;
+  for (int64_t i = 0; i < n; ++i) {
+    mx += particles_(0, i);
+    my += particles_(1, i);
+  }
+  mx /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double v = 0.0;
+  for (int64_t i = 0; i < n; ++i) {
+    const double dx = particles_(0, i) - mx, dy = particles_(1, i) - my;
+    v += dx * dx + dy * dy;
+  }
+  return std::sqrt(v / static_cast<double>(n));
+}
+
+int64_t ParticleFilter::OccupiedBins() const {
+  bin_keys_.resize(static_cast<size_t>(size()));
+  const double sxy = 1.0 / options_.kld_bin_xy, st = 1.0 / options_.kld_bin_theta;
+  for (int64_t i = 0; i < size(); ++i) {
+    // 21 bits per coordinate: +-1 M bins, i.e. +-500 km at 0.5 m.
+    const auto bin = [](double v) {
+      return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
+    };
+    bin_keys_[i] = bin(particles_(0, i) * sxy) << 42 | bin(particles_(1, i) * sxy) << 21 |
+                   bin((particles_(2, i) + kPi) * st);
+  }
+  std::sort(bin_keys_.begin(), bin_keys_.end());
+  return std::unique(bin_keys_.begin(), bin_keys_.end()) - bin_keys_.begin();
+}
+
 void ParticleFilter::SetUniformWeights() {
   log_weights_.setZero();
   weights_.setConstant(1.0 / static_cast<double>(size()));
@@ -52,6 +128,7 @@ void ParticleFilter::SetUniformWeights() {
 
 void ParticleFilter::InitGaussian(const Pose2& mean, const Eigen::Matrix3d& cov) {
   if (!mean.IsFinite()) throw std::invalid_argument("initial pose must be finite");
+  if (options_.adaptive()) Resize(options_.particles);
   if (!cov.allFinite()) throw std::invalid_argument("initial covariance must be finite");
   if (!cov.isApprox(cov.transpose(), 1e-9) && (cov - cov.transpose()).norm() > 1e-12) {
     throw std::invalid_argument("initial covariance must be symmetric");
@@ -80,6 +157,7 @@ void ParticleFilter::InitUniform(const OccupancyGrid& grid) {
     if (grid.states()[k] == CellState::kFree) free.push_back(k);
   }
   if (free.empty()) throw std::invalid_argument("InitUniform: the map has no free cell");
+  if (options_.adaptive()) Resize(options_.max_particles);
   Rng rng = Rng::ForStream(options_.seed, kInit, ++initialisations_);
   const int64_t n = size();
   for (int64_t i = 0; i < n; ++i) {
@@ -150,6 +228,31 @@ void ParticleFilter::Resample(const Eigen::Ref<const Eigen::Matrix3Xf>* injected
   racecar_mcl::Resample(options_.resampling, weights_, rng, cumulative_, indices_);
   for (int64_t i = 0; i < size(); ++i) resampled_.col(i) = particles_.col(indices_[i]);
   particles_.swap(resampled_);
+  if (options_.adaptive()) {
+    // KLD: the count the posterior's sampled support needs. Changed only by more than a
+    // quarter, so the buffers are rarely reallocated.
+    // Shrinking waits until the cloud is one blob (position spread below kShrinkSpread) and is
+    // limited to a factor kMaxShrink per resampling: a peaked likelihood puts the weight of a
+    // fresh global cloud on a few particles in a few places, whose copies occupy few bins,
+    // before the scans that follow have told those places apart.
+    constexpr double kMaxShrink = 0.7, kShrinkSpread = 1.0;  // [m]
+    int64_t wanted = std::clamp<int64_t>(
+        std::max<int64_t>(KldParticleCount(OccupiedBins(), options_.kld_error, options_.kld_z),
+                          static_cast<int64_t>(kMaxShrink * static_cast<double>(size()))),
+        options_.min_count(), options_.max_particles);
+    if (wanted < size() && PositionSpread() > kShrinkSpread) wanted = size();
+    if (4 * std::abs(wanted - size()) > size()) {
+      // Draw the new count from the resampled (equally weighted) set, systematically.
+      const Eigen::Matrix3Xf current = particles_;
+      Resize(wanted);
+      const double step = static_cast<double>(current.cols()) / static_cast<double>(wanted);
+      const double u = rng.Uniform() * step;
+      for (int64_t i = 0; i < wanted; ++i) {
+        particles_.col(i) =
+            current.col(std::min<int64_t>(current.cols() - 1, static_cast<int64_t>(u + i * step)));
+      }
+    }
+  }
   if (injected && injected->cols() > 0) {
     // Evenly strided slots from a random offset: resampled particles come in the order of the
     // old set, so taking the first k would always replace the same part of the cloud.

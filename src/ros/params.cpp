@@ -92,6 +92,10 @@ void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings*
 
   ParticleFilterOptions& f = core->filter;
   Read(pnh, "particles", &f.particles);
+  Read(pnh, "min_particles", &f.min_particles);
+  Read(pnh, "max_particles", &f.max_particles);
+  Read(pnh, "kld_err", &f.kld_error);
+  Read(pnh, "kld_z", &f.kld_z);
   Read(pnh, "resample_threshold", &f.resample_threshold);
   ReadEnum(pnh, "resampling", &f.resampling, kResampling);
   Read(pnh, "seed", &f.seed);
@@ -141,6 +145,7 @@ void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings*
   Read(pnh, "recovery_lost_drop", &rec.lost_drop);
   Read(pnh, "recovery_inject_fraction", &rec.inject_fraction);
   Read(pnh, "recovery_candidates", &rec.candidates_per_particle);
+  Read(pnh, "global_candidates", &rec.global_candidates);
   core->Validate();
 }
 

@@ -1,7 +1,7 @@
 // global_bench: seeded simulator trials of global localization, kidnapping and false "lost"
 // events, with the localizer's core and the simulator's (no ROS master), on one map:
 //   global_bench --map maps/basement.yaml --params cfg/sim.yaml [--runs 20] [--kidnap-runs 20]
-//                [--global-particles 100000] [--particles 4000] [--seconds 15]
+//                [--seconds 15] (particle counts: the file's particles / max_particles)
 //                [--tracking-seconds 60] [--threads 0] [--out results/global_localization.json]
 //                [--set '{recovery_inject_fraction: 0.2}']
 // Global trial: the car starts at a random point of the route, the filter uniform over the free
@@ -48,6 +48,8 @@ struct Trial {
   long lost_events = 0;
   long injected = 0;
   double update_ms_p50 = 0.0;
+  int64_t peak_particles = 0;   // largest count during the trial
+  int64_t final_particles = 0;  // at the end
 };
 
 /// A pose on the route at arc length s, heading along it.
@@ -59,7 +61,7 @@ Pose2 RoutePose(const sim::PurePursuit& route, double s) {
 /// Runs one trial for `seconds` of sim time. `global`: uniform start; else a Gaussian 0.3 m off.
 /// `kidnap_at` > 0: teleport then and time the recovery from there.
 Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, bool global,
-          double seconds, double kidnap_at, int particles) {
+          double seconds, double kidnap_at) {
   sim::SimulationOptions so;
   so.seed = seed;
   so.odometry.condition = condition;
@@ -68,7 +70,6 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
   const Pose2 start = RoutePose(route, rng.Uniform() * route.length());
   sim::Simulation sim(setup.grid, setup.route, so, start);
   LocalizerOptions o = setup.options;
-  o.filter.particles = particles;
   o.filter.seed = seed;
   LocalizerCore core(o);
   core.SetMap(setup.bundle);
@@ -118,6 +119,7 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
     if (r.status != UpdateResult::Status::kUpdated && r.status != UpdateResult::Status::kStationary)
       continue;
     trial.injected += r.injected;
+    trial.peak_particles = std::max(trial.peak_particles, core.filter().size());
     if (kidnap_at > 0.0 && !kidnapped) continue;
     const sim::PoseError e = sim::ComputePoseError(sim.truth(), core.estimate().mean);
     t.push_back(sim.time() - kidnap_time);
@@ -126,6 +128,7 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
   trial.converge_s = sim::FirstHeldTime(t, good, kHold);
   trial.lost_events = static_cast<long>(core.counters().lost_events);
   trial.update_ms_p50 = sim::Percentile(ms, 50.0);
+  trial.final_particles = core.filter().size();
   return trial;
 }
 
@@ -152,8 +155,8 @@ int Main(int argc, char** argv) {
   setup.route = sim::LoadRoute(route_file);
   setup.bundle = BuildMapBundle(setup.grid, setup.options);
   const int runs = flags.GetInt("runs", 20), kidnap_runs = flags.GetInt("kidnap-runs", 20);
-  const int global_particles = flags.GetInt("global-particles", 100000);
-  const int particles = flags.GetInt("particles", setup.options.filter.particles);
+  const int global_particles = setup.options.filter.max_particles;
+  const int particles = setup.options.filter.particles;
   const double seconds = flags.GetDouble("seconds", 15.0);
   const double tracking = flags.GetDouble("tracking-seconds", 60.0);
 
@@ -161,28 +164,30 @@ int Main(int argc, char** argv) {
   std::vector<double> converge, recover;
   int successes = 0, kidnap_successes = 0;
   long false_lost = 0;
-  std::printf("%-8s %5s %10s %9s %9s\n", "trial", "seed", "converge_s", "lost_ev", "p50_ms");
+  std::printf("%-8s %5s %-8s %10s %8s %8s %10s %10s\n", "trial", "seed", "odometry", "converge_s",
+              "lost_ev", "p50_ms", "peak_n", "final_n");
   auto record = [&](const char* kind, int seed, const Trial& tr, const char* condition) {
-    std::printf("%-8s %5d %10s %9ld %9.2f\n", kind, seed,
+    std::printf("%-8s %5d %-8s %10s %8ld %8.2f %10ld %10ld\n", kind, seed, condition,
                 std::isfinite(tr.converge_s) ? std::to_string(tr.converge_s).c_str() : "never",
-                tr.lost_events, tr.update_ms_p50);
+                tr.lost_events, tr.update_ms_p50, static_cast<long>(tr.peak_particles),
+                static_cast<long>(tr.final_particles));
     std::fflush(stdout);
     bench::JsonLine j;
     j.Add("kind", kind).Add("seed", seed).Add("condition", condition);
     j.Add("converge_s", tr.converge_s).Add("lost_events", int64_t{tr.lost_events});
     j.Add("injected", int64_t{tr.injected}).Add("update_ms_p50", tr.update_ms_p50);
+    j.Add("peak_particles", tr.peak_particles).Add("final_particles", tr.final_particles);
     details += (details.size() > 1 ? ", " : "") + j.str();
   };
   for (int k = 1; k <= runs; ++k) {
-    const Trial tr =
-        Run(setup, k, sim::OdometryCondition::kGaussian, true, seconds, 0.0, global_particles);
+    const Trial tr = Run(setup, k, sim::OdometryCondition::kGaussian, true, seconds, 0.0);
     if (std::isfinite(tr.converge_s)) converge.push_back(tr.converge_s);
     successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
     record("global", k, tr, "gaussian");
   }
   for (int k = 1; k <= kidnap_runs; ++k) {
-    const Trial tr = Run(setup, 100 + k, sim::OdometryCondition::kGaussian, false, 10.0 + seconds,
-                         10.0, particles);
+    const Trial tr =
+        Run(setup, 100 + k, sim::OdometryCondition::kGaussian, false, 10.0 + seconds, 10.0);
     if (std::isfinite(tr.converge_s)) recover.push_back(tr.converge_s);
     kidnap_successes += std::isfinite(tr.converge_s) && tr.converge_s <= kLimit;
     record("kidnap", 100 + k, tr, "gaussian");
@@ -191,14 +196,14 @@ int Main(int argc, char** argv) {
                                                sim::OdometryCondition::kGaussian,
                                                sim::OdometryCondition::kDrift};
   for (const auto c : conditions) {
-    const Trial tr = Run(setup, 200, c, false, tracking, 0.0, particles);
+    const Trial tr = Run(setup, 200, c, false, tracking, 0.0);
     false_lost += tr.lost_events;
     record("tracking", 200, tr, sim::ToString(c));
   }
   details += "]";
   bench::JsonLine summary;
   summary.Add("tool", "global_bench").Add("map", map).Add("cpu", bench::CpuName());
-  summary.Add("global_particles", global_particles).Add("particles", particles);
+  summary.Add("max_particles", global_particles).Add("particles", particles);
   summary.Add("runs", runs).Add("successes", successes);
   summary.Add("median_converge_s", converge.empty() ? std::nan("") : Median(converge));
   summary.Add("kidnap_runs", kidnap_runs).Add("kidnap_successes", kidnap_successes);

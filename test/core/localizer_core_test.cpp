@@ -292,8 +292,12 @@ TEST(LocalizerCore, AParkedCarKeepsItsParticleCloud) {
   double t = 1.0;
   ASSERT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), t += 0.05).status,
             UpdateResult::Status::kUpdated);
+  // The first stationary scan re-estimates from the resampled cloud (the update's own estimate
+  // is of the weights before resampling); from then on nothing may change.
+  ASSERT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), t += 0.05).status,
+            UpdateResult::Status::kStationary);
   const double spread = core.estimate().covariance.trace();
-  for (int k = 0; k < 200; ++k) {
+  for (int k = 0; k < 199; ++k) {
     EXPECT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), t += 0.05).status,
               UpdateResult::Status::kStationary);
   }

@@ -280,3 +280,79 @@ TEST(ParticleFilter, SameSeedSameRunWhateverTheThreadCount) {
 
 }  // namespace
 }  // namespace racecar_mcl
+
+namespace racecar_mcl {
+namespace {
+
+TEST(KldSampling, BoundMatchesFoxsFormula) {
+  EXPECT_EQ(KldParticleCount(1, 0.01, 2.326), 1);
+  // k = 2: (1 / 0.02) * (1 - 2/9 + sqrt(2/9) * 2.326)^3.
+  const double b = 1.0 - 2.0 / 9.0 + std::sqrt(2.0 / 9.0) * 2.326;
+  EXPECT_EQ(KldParticleCount(2, 0.01, 2.326), static_cast<int64_t>(std::ceil(50.0 * b * b * b)));
+  // Grows about linearly with the bins, and falls with the allowed error.
+  EXPECT_NEAR(KldParticleCount(1000, 0.01, 2.326) / 1000.0, 50.0 * 1.11, 5.0);
+  EXPECT_LT(KldParticleCount(100, 0.05, 2.326), KldParticleCount(100, 0.01, 2.326));
+}
+
+ParticleFilterOptions Adaptive(int min, int start, int max) {
+  ParticleFilterOptions o;
+  o.particles = start;
+  o.min_particles = min;
+  o.max_particles = max;
+  o.threads = 1;
+  return o;
+}
+
+TEST(KldSampling, RejectsInconsistentCounts) {
+  EXPECT_THROW(Adaptive(100, 50, 1000).Validate(), std::invalid_argument);  // start < min
+  EXPECT_THROW(Adaptive(100, 2000, 1000).Validate(), std::invalid_argument);
+  EXPECT_THROW(Adaptive(0, 5000, 1000).Validate(), std::invalid_argument);  // start > max
+  EXPECT_THROW(Adaptive(-1, 500, 1000).Validate(), std::invalid_argument);
+  ParticleFilterOptions o;
+  o.max_particles = -1;
+  EXPECT_THROW(o.Validate(), std::invalid_argument);
+  EXPECT_NO_THROW(Adaptive(100, 500, 1000).Validate());
+  EXPECT_NO_THROW(Adaptive(0, 500, 1000).Validate());  // min 0: `particles`
+  EXPECT_EQ(Adaptive(0, 500, 1000).min_count(), 500);
+}
+
+// A global (uniform) cloud starts at max_particles and keeps them while spread; once the
+// weights concentrate it shrinks to the KLD bound (at least min_particles).
+TEST(KldSampling, ManyParticlesWhenSpreadFewWhenConverged) {
+  testing::Picture pic = testing::Room(400, 400);  // 20 x 20 m at 0.05 m
+  auto grid = pic.Grid(0.05);
+  ParticleFilter pf(Adaptive(500, 2000, 50000));
+  pf.InitUniform(*grid);
+  EXPECT_EQ(pf.size(), 50000);
+  const int64_t spread_bins = pf.OccupiedBins();
+  EXPECT_GT(spread_bins, 20000);  // 40 x 40 x 36 bins available
+  pf.Resample();                  // uniform weights: still spread, still at the cap
+  EXPECT_EQ(pf.size(), 50000);
+  // Weights concentrated around (10, 10, 0): sigma 0.1 m, 0.05 rad.
+  ASSERT_TRUE(pf.Correct(
+      [](const Eigen::Ref<const Eigen::Matrix3Xf>& p, int64_t begin, int64_t end, double* out) {
+        for (int64_t i = begin; i < end; ++i) {
+          const double dx = p(0, i) - 10.0, dy = p(1, i) - 10.0, dt = WrapAngle(p(2, i));
+          out[i - begin] = -0.5 * (dx * dx + dy * dy) / 0.01 - 0.5 * dt * dt / 0.0025;
+        }
+      }));
+  // Shrinks by at most 30 % per resampling (and never below the KLD bound or min_particles).
+  int64_t previous = pf.size();
+  for (int k = 0; k < 12; ++k) {
+    pf.Resample();
+    EXPECT_GE(pf.size(), static_cast<int64_t>(0.7 * previous) - 1);
+    previous = pf.size();
+  }
+  EXPECT_LT(pf.size(), 5000);
+  EXPECT_GE(pf.size(), 500);
+  EXPECT_EQ(pf.weights().size(), pf.size());
+  const PoseEstimate e = pf.Estimate();
+  EXPECT_NEAR(e.mean.x, 10.0, 0.2);
+  EXPECT_NEAR(e.mean.y, 10.0, 0.2);
+  // A Gaussian initial pose takes `particles`.
+  pf.InitGaussian(Pose2{10, 10, 0}, Eigen::Matrix3d::Identity() * 0.01);
+  EXPECT_EQ(pf.size(), 2000);
+}
+
+}  // namespace
+}  // namespace racecar_mcl

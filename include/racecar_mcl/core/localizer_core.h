@@ -33,6 +33,9 @@ struct RecoveryOptions {
   double lost_drop = 1.0;            ///< [nats per beam] > 0
   double inject_fraction = 0.1;      ///< in (0, 1]
   int candidates_per_particle = 50;  ///< in [1, 1000]
+  /// A global initialisation draws its particles at the first scan from this many uniform
+  /// candidates per particle, kept by that scan's likelihood; 0: a plain uniform cloud.
+  int global_candidates = 10;  ///< in [0, 1000]
   void Validate() const;
 };
 
@@ -206,7 +209,15 @@ class LocalizerCore {
   std::vector<float> corrected_ranges_;       // the last corrected scan's kept ranges
   mutable Eigen::MatrixXf agreement_ranges_;  // ScanAgreement's scratch
   void ResetLikelihoodAverages();
-  int Recover(Rng& rng);             // returns the number of particles injected
+  int Recover(Rng& rng, double fraction);   // returns the number of particles injected
+  static constexpr int kGlobalPhase = 400;  // corrections (10 s at 40 Hz) after a global init
+  static constexpr double kGlobalPhaseFraction = 0.05;
+  int global_corrections_ = -1;  // corrections since a global initialisation (-1: none)
+  /// k poses from the free space kept by the current scan's likelihood among
+  /// k * candidates_per_pose uniform candidates, into picked_. False without free space or
+  /// when no candidate explains the scan.
+  bool SampleFromScan(int64_t k, int candidates_per_pose, Rng& rng);
+  bool global_proposal_pending_ = false;
   std::vector<int64_t> free_cells_;  // of map_, for recovery candidates
   bool has_averages_ = false;
   double ell_fast_ = 0.0, ell_slow_ = 0.0;

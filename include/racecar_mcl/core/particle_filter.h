@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <vector>
 
 #include "racecar_mcl/core/estimation.h"
 #include "racecar_mcl/core/motion_model.h"
@@ -26,9 +27,28 @@ struct ParticleFilterOptions {
   ResamplingMethod resampling = ResamplingMethod::kSystematic;
   uint64_t seed = 1;  ///< all randomness derives from it: same seed, same run, any thread count
   int threads = 0;    ///< worker threads for prediction and correction; 0 = hardware threads
+  /// KLD-sampling (Fox 2003): with max_particles > 0 every resampling picks the count that
+  /// bounds the KL divergence of the sampled posterior by kld_error with probability given by
+  /// the normal quantile kld_z, counted over bins of kld_bin_xy x kld_bin_xy m x kld_bin_theta
+  /// rad, clamped to [min_particles, max_particles]; `particles` is the count of a Gaussian
+  /// initial pose, max_particles that of a uniform (global) one. The count only changes by
+  /// more than a quarter (reallocation is rare); it shrinks only once the particles are within
+  /// 1 m (RMS) of their mean, and by at most 30 % per resampling.
+  /// max_particles 0: a fixed count.
+  int min_particles = 0;  ///< 0: `particles`
+  int max_particles = 0;
+  double kld_error = 0.01;
+  double kld_z = 2.326;  ///< the 0.99 quantile
+  double kld_bin_xy = 0.5;
+  double kld_bin_theta = 10.0 * kPi / 180.0;
+  bool adaptive() const { return max_particles > 0; }
+  int min_count() const { return min_particles > 0 ? min_particles : particles; }
   /// Throws std::invalid_argument naming the bad option.
   void Validate() const;
 };
+
+/// Fox's KLD bound: particles needed for `bins` occupied bins (1 for bins <= 1).
+int64_t KldParticleCount(int64_t bins, double error, double z);
 
 /// Particles are an Eigen::Matrix3Xf of (x [m], y [m], theta [rad]) in the map frame, one column
 /// each. float, not double: the raycasters work in float grid coordinates anyway, a float keeps
@@ -56,7 +76,8 @@ class ParticleFilter {
   /// symmetric (1e-9 relative) and positive semi-definite. Weights become uniform.
   void InitGaussian(const Pose2& mean, const Eigen::Matrix3d& cov);
   /// Uniform over the free cells of `grid` (position uniform inside each cell), headings
-  /// stratified over [-pi, pi). Throws std::invalid_argument when the grid has no free cell.
+  /// stratified over [-pi, pi); max_particles of them when adaptive. Throws
+  /// std::invalid_argument when the grid has no free cell.
   void InitUniform(const OccupancyGrid& grid);
 
   /// Moves every particle with `model` by the odometry increment `delta` (robot frame at the
@@ -79,6 +100,16 @@ class ParticleFilter {
   /// particles, in evenly spread slots (recovery).
   void Resample(const Eigen::Ref<const Eigen::Matrix3Xf>* injected = nullptr);
 
+  /// Replaces the particles by `poses` (their count becomes the particle count), weights
+  /// uniform. Throws std::invalid_argument for no poses.
+  void Replace(const Eigen::Ref<const Eigen::Matrix3Xf>& poses);
+
+  /// Bins of the KLD grid occupied by the particles (after the last resampling: by the
+  /// posterior's samples).
+  int64_t OccupiedBins() const;
+  /// RMS distance [m] of the particles from their (unweighted) mean position.
+  double PositionSpread() const;
+
   /// log p(scan | particles before the last accepted Correct): the log of the prior-weighted
   /// mean likelihood, log sum_i w_i L_i (augmented MCL's w_avg, in the log domain). NaN before.
   double last_log_marginal() const { return last_log_marginal_; }
@@ -96,6 +127,8 @@ class ParticleFilter {
 
  private:
   void SetUniformWeights();
+  /// Changes the particle count (reallocates the particle-sized buffers; contents undefined).
+  void Resize(int64_t n);
   static double LogSumExp(const Eigen::VectorXd& v);
 
   ParticleFilterOptions options_;
@@ -104,9 +137,10 @@ class ParticleFilter {
   Eigen::Matrix3Xf resampled_;  ///< scratch for resampling
   Eigen::VectorXd log_weights_;
   Eigen::VectorXd weights_;
-  Eigen::VectorXd log_likelihood_;  ///< scratch for Correct
-  Eigen::VectorXd cumulative_;      ///< scratch for resampling
-  Eigen::VectorXi indices_;         ///< scratch for resampling
+  Eigen::VectorXd log_likelihood_;          ///< scratch for Correct
+  Eigen::VectorXd cumulative_;              ///< scratch for resampling
+  Eigen::VectorXi indices_;                 ///< scratch for resampling
+  mutable std::vector<uint64_t> bin_keys_;  ///< scratch for OccupiedBins
   uint64_t predictions_ = 0;
   uint64_t resamplings_ = 0;
   uint64_t initialisations_ = 0;

@@ -41,7 +41,9 @@ struct RosSettings {
 ///     transform_tolerance, odom_source, map_source, map_file, max_viz_particles, tf_timeout,
 ///     use_initial_pose, initial_pose_x, initial_pose_y, initial_pose_a, initial_cov_xx,
 ///     initial_cov_yy, initial_cov_aa, diagnostics_period
-///   filter: particles, resample_threshold, resampling (systematic | multinomial), seed, threads
+///   filter: particles, min_particles, max_particles, kld_err, kld_z (KLD sampling),
+///   resample_threshold,
+///     resampling (systematic | multinomial), seed, threads
 ///   motion: motion_model (odometry | gaussian_fixed), alpha1..alpha4, sigma_x, sigma_y,
 ///     sigma_theta, noise_when_stationary
 ///   sensor: z_hit, z_short, z_max, z_rand, sigma_hit, short_model (linear | exponential),
