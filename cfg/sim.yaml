@@ -22,6 +22,7 @@ diagnostics_period: 1.0      # [s] between /diagnostics messages
 
 # --- Initial pose (otherwise wait for /initialpose, RViz's "2D Pose Estimate") ---
 use_initial_pose: false
+global_localization_at_start: false  # without an initial pose, localize globally once the map is in
 initial_pose_x: 0.0          # [m] base_link in the map frame
 initial_pose_y: 0.0          # [m]
 initial_pose_a: 0.0          # [rad] yaw

@@ -1,6 +1,7 @@
 #include "racecar_mcl/ros/localizer.h"
 
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <geometry_msgs/PointStamped.h>
 #include <geometry_msgs/PoseArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -66,6 +67,12 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
   odom_sub_ =
       nh_.subscribe("odom", 50, &Localizer::OnOdometry, this, ros::TransportHints().tcpNoDelay());
   initial_pose_sub_ = nh_.subscribe("initialpose", 2, &Localizer::OnInitialPose, this);
+  // RViz's "Publish Point" re-spreads the particles over the map (the MIT filter's convention).
+  clicked_point_sub_ = nh_.subscribe<geometry_msgs::PointStamped>(
+      "clicked_point", 2, [this](const geometry_msgs::PointStamped::ConstPtr&) {
+        ROS_INFO("racecar_mcl: /clicked_point: global localization");
+        RequestGlobal();
+      });
   global_srv_ =
       pnh_.advertiseService("global_localization", &Localizer::OnGlobalLocalization, this);
   if (settings_.map_source == "topic") {
@@ -248,12 +255,17 @@ void Localizer::OnReconfigure(MCLConfig& config, uint32_t /*level*/) {
   slot_cv_.notify_one();
 }
 
-bool Localizer::OnGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+void Localizer::RequestGlobal() {
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     pending_global_ = true;
   }
   slot_cv_.notify_one();
+}
+
+bool Localizer::OnGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+  ROS_INFO("racecar_mcl: ~global_localization called");
+  RequestGlobal();
   return true;
 }
 
@@ -355,6 +367,10 @@ void Localizer::ApplyPending() {
   if (map) {
     core_->SetMap(map);
     PublishReady(true);
+    if (settings_.global_localization_at_start && !core_->initialized() && !has_pose) {
+      ROS_INFO("racecar_mcl: no initial pose: global localization over the map");
+      global = true;
+    }
   }
   if (prepared) {
     const bool rebuild = core_->Apply(*prepared);
@@ -489,7 +505,14 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
   if (r.odometry_jump) {
     ROS_WARN_THROTTLE(5.0, "racecar_mcl: odometry jumped (reset?): motion not applied");
   }
-  Publish(*scan, mount, upside_down, result, update_ms, r.ess, r.resampled);
+  if (r.lost && !was_lost_) {
+    ROS_WARN("racecar_mcl: lost (scan log-likelihood %.2f per beam, long-term %.2f): recovering",
+             r.log_likelihood_fast, r.log_likelihood_slow);
+  } else if (!r.lost && was_lost_ && r.status == Status::kUpdated) {
+    ROS_INFO("racecar_mcl: found again");
+  }
+  if (r.status == Status::kUpdated) was_lost_ = r.lost;
+  Publish(*scan, mount, upside_down, result, update_ms, r);
   const double latency_ms = (ros::WallTime::now() - received).toSec() * 1e3;
   std::lock_guard<std::mutex> lock(stats_mutex_);
   latencies_ms_.push_back(latency_ms);
@@ -511,11 +534,13 @@ void Localizer::TakeSnapshot() {
   snapshot_has_map_ = core_->map() != nullptr;
   snapshot_initialized_ = core_->initialized();
   snapshot_particles_ = core_->filter().size();
+  snapshot_lost_ = core_->lost();
 }
 
 void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
                         bool upside_down, const char* result, double update_ms,
-                        double correction_ess, bool resampled) {
+                        const UpdateResult& r) {
+  const double correction_ess = r.ess;
   const PoseEstimate& e = core_->estimate();
   const Pose2 map_to_odom = core_->map_to_odom();
   if (!e.mean.IsFinite() || !e.covariance.allFinite() || !map_to_odom.IsFinite()) {
@@ -577,7 +602,10 @@ void Localizer::Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& 
   status.header = pose.header;
   status.result = result;
   status.ess = ess.data;
-  status.resampled = resampled;
+  status.resampled = r.resampled;
+  status.lost = core_->lost();
+  status.injected = static_cast<uint32_t>(r.injected);
+  status.log_likelihood = r.log_likelihood;
   status.particles = static_cast<uint32_t>(core_->filter().size());
   status.update_ms = update_ms;
   status.updates = core_->counters().updates;
@@ -641,6 +669,7 @@ void Localizer::OnDiagnosticsTimer(const ros::TimerEvent&) {
   LocalizerCounters c;
   bool has_map = false, initialized = false;
   int64_t particles = 0;
+  bool lost = false;
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     const ros::WallTime now = ros::WallTime::now();
@@ -655,6 +684,7 @@ void Localizer::OnDiagnosticsTimer(const ros::TimerEvent&) {
     has_map = snapshot_has_map_;
     initialized = snapshot_initialized_;
     particles = snapshot_particles_;
+    lost = snapshot_lost_;
   }
   auto add = [&](const std::string& k, double v) {
     diagnostic_msgs::KeyValue kv;
@@ -685,6 +715,9 @@ void Localizer::OnDiagnosticsTimer(const ros::TimerEvent&) {
   add("maps_rejected", counters_.maps_rejected);
   add("time_jumps", counters_.time_jumps);
   add("nan_outputs_suppressed", counters_.nan_outputs);
+  add("lost", lost ? 1.0 : 0.0);
+  add("lost_events", c.lost_events);
+  add("injected_particles", c.injected_particles);
   if (!has_map) {
     st.level = diagnostic_msgs::DiagnosticStatus::WARN;
     st.message = "waiting for the map";
@@ -694,6 +727,9 @@ void Localizer::OnDiagnosticsTimer(const ros::TimerEvent&) {
   } else if (rate == 0.0) {
     st.level = diagnostic_msgs::DiagnosticStatus::WARN;
     st.message = "no update in the last period (scans, tf or odometry missing?)";
+  } else if (lost) {
+    st.level = diagnostic_msgs::DiagnosticStatus::WARN;
+    st.message = "lost: the scans no longer match the map; recovering";
   } else {
     st.level = diagnostic_msgs::DiagnosticStatus::OK;
     st.message = "tracking";

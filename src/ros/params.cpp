@@ -67,6 +67,7 @@ void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings*
   Read(pnh, "max_viz_particles", &r->max_viz_particles);
   Read(pnh, "tf_timeout", &r->tf_timeout);
   Read(pnh, "use_initial_pose", &r->use_initial_pose);
+  Read(pnh, "global_localization_at_start", &r->global_localization_at_start);
   Read(pnh, "initial_pose_x", &r->initial_pose[0]);
   Read(pnh, "initial_pose_y", &r->initial_pose[1]);
   Read(pnh, "initial_pose_a", &r->initial_pose[2]);

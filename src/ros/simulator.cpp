@@ -68,6 +68,7 @@ Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
         nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("initialpose", 1, /*latch=*/true);
   }
   cmd_sub_ = nh_.subscribe("cmd_vel", 10, &Simulator::OnCommand, this);
+  teleport_sub_ = nh_.subscribe("sim/teleport", 2, &Simulator::OnTeleport, this);
   for (const std::string& topic : settings_.wait_for) {
     ready_[topic] = false;
     ready_subs_.push_back(
@@ -134,6 +135,22 @@ bool Simulator::WaitUntilReady() {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return false;
+}
+
+void Simulator::OnTeleport(const geometry_msgs::PoseStamped::ConstPtr& msg) {
+  Pose2 p;
+  std::string why;
+  if (msg->header.frame_id != settings_.map_frame || !ToPose2(msg->pose, &p, &why)) {
+    ROS_WARN("racecar_mcl simulator: teleport refused: need a valid pose in frame %s",
+             settings_.map_frame.c_str());
+    return;
+  }
+  std::lock_guard<std::mutex> lock(sim_mutex_);
+  if (!sim_->Teleport(p)) {
+    ROS_WARN("racecar_mcl simulator: teleport to (%.2f, %.2f) refused: not free space", p.x, p.y);
+    return;
+  }
+  ROS_INFO("racecar_mcl simulator: teleported to (%.2f, %.2f, %.2f)", p.x, p.y, p.theta);
 }
 
 void Simulator::Run() {

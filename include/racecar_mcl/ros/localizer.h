@@ -69,10 +69,13 @@ class Localizer {
   void ApplyPending();
   void Process(const sensor_msgs::LaserScan::ConstPtr& scan, const ros::WallTime& received);
   bool OdometryAt(const ros::Time& stamp, Pose2* odom_pose);
-  /// `result`, `update_ms` (the filter update's wall time), `correction_ess` (before
-  /// resampling; NaN without a correction) and `resampled` go into ~status and ~ess.
+  /// `result`, `update_ms` (the filter update's wall time) and the update's ESS (before
+  /// resampling; NaN without a correction), resampling, lost state, injection and likelihood
+  /// go into ~status and ~ess.
   void Publish(const sensor_msgs::LaserScan& scan, const SensorOffset& mount, bool upside_down,
-               const char* result, double update_ms, double correction_ess, bool resampled);
+               const char* result, double update_ms, const UpdateResult& update);
+  /// Global localization on the worker thread (service, /clicked_point).
+  void RequestGlobal();
   /// Copies what the diagnostics timer reports (worker thread).
   void TakeSnapshot();
   void PublishFakeScan(const sensor_msgs::LaserScan& scan, const SensorOffset& mount,
@@ -99,7 +102,8 @@ class Localizer {
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
 
-  ros::Subscriber scan_sub_, odom_sub_, initial_pose_sub_, map_sub_;
+  ros::Subscriber scan_sub_, odom_sub_, initial_pose_sub_, map_sub_, clicked_point_sub_;
+  bool was_lost_ = false;  // worker thread only
   ros::ServiceServer global_srv_;
   ros::Publisher pose_odom_pub_, inferred_pose_pub_, particles_pub_, fake_scan_pub_, pose_pub_,
       ess_pub_, status_pub_, ready_pub_, diagnostics_pub_, map_pub_;
@@ -156,6 +160,7 @@ class Localizer {
   LocalizerCounters snapshot_counters_;
   bool snapshot_has_map_ = false;
   bool snapshot_initialized_ = false;
+  bool snapshot_lost_ = false;
   int64_t snapshot_particles_ = 0;
   Counters counters_;
 };

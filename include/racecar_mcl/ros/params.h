@@ -30,6 +30,9 @@ struct RosSettings {
   double tf_timeout = 0.05;  ///< [s] how long a scan waits for its transforms
   /// Initial pose from parameters (initial_pose_x/y/a, initial_cov_xx/yy/aa), applied at start.
   bool use_initial_pose = false;
+  /// Without an initial pose, localize globally as soon as the map is in (amcl has no such
+  /// switch; the MIT filter waits for a click).
+  bool global_localization_at_start = false;
   double initial_pose[3] = {0.0, 0.0, 0.0};
   double initial_cov[3] = {0.25, 0.25, 0.07};  ///< variances [m^2, m^2, rad^2] (amcl's defaults)
   double diagnostics_period = 1.0;             ///< [s]
@@ -39,7 +42,8 @@ struct RosSettings {
 /// `ros`. Parameter names (all private, `~name`):
 ///   frames and modes: map_frame, odom_frame, base_frame, tf_mode, publish_tf,
 ///     transform_tolerance, odom_source, map_source, map_file, max_viz_particles, tf_timeout,
-///     use_initial_pose, initial_pose_x, initial_pose_y, initial_pose_a, initial_cov_xx,
+///     use_initial_pose, global_localization_at_start, initial_pose_x, initial_pose_y,
+///     initial_pose_a, initial_cov_xx,
 ///     initial_cov_yy, initial_cov_aa, diagnostics_period
 ///   filter: particles, min_particles, max_particles, kld_err, kld_z (KLD sampling),
 ///   resample_threshold,

@@ -12,11 +12,14 @@
 //   /initialpose        once, latched (when ~send_initial_pose): truth plus an offset
 // In:
 //   ~wait_for topics    std_msgs/Bool (latched): the first step waits until all are true
+//   /sim/teleport       geometry_msgs/PoseStamped (map frame): kidnaps the car there (the
+//                       odometry does not notice); refused (logged) off the free space
 //   /cmd_vel            geometry_msgs/Twist: linear.x [m/s], angular.z [rad/s]; drives the car
 //                       instead of the route from the first command on (stops after
 //                       ~cmd_timeout s of sim time without one)
 #pragma once
 
+#include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <ros/ros.h>
 #include <std_msgs/Bool.h>
@@ -52,6 +55,7 @@ class Simulator {
   void PublishInitialPose(const ros::Time& stamp);
   ros::Time StampOf(int64_t tick) const;
   void OnCommand(const geometry_msgs::Twist::ConstPtr& msg);
+  void OnTeleport(const geometry_msgs::PoseStamped::ConstPtr& msg);
   /// Blocks until every ~wait_for topic reads true (or stop); false when stopped first.
   bool WaitUntilReady();
 
@@ -60,7 +64,7 @@ class Simulator {
   std::unique_ptr<sim::Simulation> sim_;
   std::mutex sim_mutex_;  // Command() from the subscriber thread vs Step()
   ros::Publisher clock_pub_, odom_pub_, scan_pub_, truth_pub_, initial_pose_pub_;
-  ros::Subscriber cmd_sub_;
+  ros::Subscriber cmd_sub_, teleport_sub_;
   std::vector<ros::Subscriber> ready_subs_;
   std::mutex ready_mutex_;
   std::map<std::string, bool> ready_;  // ~wait_for topic -> last value

@@ -1,0 +1,244 @@
+// global_rostest: global localization and recovery of the localizer nodelet in the simulator
+// (sim_global.test: sim.launch on maps/basement.yaml without an initial pose). In order:
+//  1. ~global_localization (service) spreads max_particles over the map, and the estimate then
+//     comes within 0.25 m / 0.25 rad of the truth (held 1 s) while the car drives; the particle
+//     count then shrinks (KLD);
+//  2. /clicked_point does the same again;
+//  3. kidnapping (the simulator's /sim/teleport, >= 5 m and >= 90 degrees away) puts the filter
+//     into the lost state (~status.lost, /diagnostics "lost") and it finds the car again.
+// Times are sim time; the harness waits on wall time with generous limits.
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <geometry_msgs/PointStamped.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <gtest/gtest.h>
+#include <nav_msgs/Odometry.h>
+#include <racecar_mcl/FilterStatus.h>
+#include <racecar_mcl/PoseError.h>
+#include <ros/ros.h>
+#include <std_msgs/Bool.h>
+#include <std_srvs/Empty.h>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <mutex>
+#include <string>
+
+#include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/sim/pure_pursuit.h"
+
+namespace racecar_mcl {
+namespace {
+
+constexpr double kXy = 0.25, kYaw = 0.25, kHold = 1.0;
+constexpr double kConvergeLimit = 15.0;  // [s] sim time (the benchmark's target is 10 s)
+constexpr double kWallLimit = 120.0;     // [s] wall time for anything to happen
+
+bool WaitFor(const std::function<bool()>& done, double timeout) {
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
+  while (ros::ok() && ros::WallTime::now() < end) {
+    if (done()) return true;
+    ros::WallDuration(0.02).sleep();
+  }
+  return done();
+}
+
+Pose2 FromMsg(const geometry_msgs::Pose& p) {
+  const auto& q = p.orientation;
+  return Pose2{p.position.x, p.position.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
+}
+
+class Harness {
+ public:
+  Harness() {
+    subs_.push_back(nh_.subscribe<racecar_mcl::PoseError>(
+        "/sim/pose_error", 200, [this](const racecar_mcl::PoseError::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          const double t = m->header.stamp.toSec();
+          const bool good = m->distance < kXy && std::abs(m->theta) < kYaw;
+          if (!good) good_since_ = -1.0;
+          if (good && good_since_ < 0.0) good_since_ = t;
+          last_error_stamp_ = t;
+        }));
+    subs_.push_back(nh_.subscribe<racecar_mcl::FilterStatus>(
+        "/particle_filter/status", 200, [this](const racecar_mcl::FilterStatus::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          particles_ = m->particles;
+          max_particles_seen_ = std::max<int64_t>(max_particles_seen_, m->particles);
+          lost_seen_ = lost_seen_ || m->lost;
+          ++statuses_;
+        }));
+    subs_.push_back(nh_.subscribe<nav_msgs::Odometry>(
+        "/sim/ground_truth", 200, [this](const nav_msgs::Odometry::ConstPtr& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          truth_ = FromMsg(m->pose.pose);
+          truth_stamp_ = m->header.stamp.toSec();
+        }));
+    subs_.push_back(nh_.subscribe<diagnostic_msgs::DiagnosticArray>(
+        "/diagnostics", 20, [this](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+          for (const auto& st : m->status) {
+            if (st.name != "racecar_mcl: localizer") continue;
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (st.message.find("lost") != std::string::npos) diagnostics_lost_ = true;
+            for (const auto& kv : st.values) {
+              if (kv.key == "lost_events") lost_events_ = std::stod(kv.value);
+            }
+          }
+        }));
+    clicked_pub_ = nh_.advertise<geometry_msgs::PointStamped>("/clicked_point", 1);
+    teleport_pub_ = nh_.advertise<geometry_msgs::PoseStamped>("/sim/teleport", 1);
+    ready_pub_ = nh_.advertise<std_msgs::Bool>("/test/ready", 1, /*latch=*/true);
+  }
+
+  /// Resets the convergence watch; returns the truth's stamp now.
+  double Restart() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    good_since_ = -1.0;
+    max_particles_seen_ = 0;
+    lost_seen_ = false;
+    return truth_stamp_;
+  }
+  /// Sim seconds after `since` at which the estimate had been good for kHold, or NaN.
+  double ConvergedAfter(double since) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (good_since_ < since || last_error_stamp_ - good_since_ < kHold) return std::nan("");
+    return good_since_ - since;
+  }
+  double TruthStamp() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return truth_stamp_;
+  }
+
+  ros::NodeHandle nh_;
+  std::vector<ros::Subscriber> subs_;
+  ros::Publisher clicked_pub_, teleport_pub_, ready_pub_;
+  std::mutex mutex_;
+  double good_since_ = -1.0, last_error_stamp_ = 0.0, truth_stamp_ = 0.0;
+  int64_t particles_ = 0, max_particles_seen_ = 0, statuses_ = 0;
+  bool lost_seen_ = false, diagnostics_lost_ = false;
+  double lost_events_ = 0.0;
+  Pose2 truth_;
+};
+
+std::unique_ptr<Harness> g;
+
+/// Waits until the estimate converges after `since`; returns the time it took (NaN: never).
+double WaitConverged(double since) {
+  double after = std::nan("");
+  WaitFor(
+      [&] {
+        after = g->ConvergedAfter(since);
+        return std::isfinite(after) || g->TruthStamp() - since > kConvergeLimit + kHold;
+      },
+      kWallLimit);
+  return after;
+}
+
+TEST(SimGlobal, ServiceLocalizesGlobally) {
+  ros::ServiceClient global =
+      g->nh_.serviceClient<std_srvs::Empty>("/particle_filter/global_localization");
+  ASSERT_TRUE(global.waitForExistence(ros::Duration(60.0)));
+  std_msgs::Bool go;
+  go.data = true;
+  g->ready_pub_.publish(go);  // the simulator starts driving
+  ASSERT_TRUE(WaitFor([] { return g->TruthStamp() > 0.0; }, kWallLimit));
+  const double since = g->Restart();
+  std_srvs::Empty call;
+  ASSERT_TRUE(global.call(call));
+  const double after = WaitConverged(since);
+  std::printf("[metrics] service: converged after %.3f s of sim time, peak %ld particles\n", after,
+              static_cast<long>(g->max_particles_seen_));
+  ASSERT_TRUE(std::isfinite(after)) << "no convergence within " << kConvergeLimit << " s";
+  EXPECT_LE(after, kConvergeLimit);
+  EXPECT_EQ(g->max_particles_seen_, 100000);  // cfg/sim.yaml's max_particles
+  // KLD: the converged cloud shrinks back towards `particles` (4000).
+  EXPECT_TRUE(WaitFor(
+      [] {
+        std::lock_guard<std::mutex> lock(g->mutex_);
+        return g->particles_ < 10000;
+      },
+      kWallLimit));
+}
+
+TEST(SimGlobal, ClickedPointRespreadsAndConvergesAgain) {
+  const double since = g->Restart();
+  geometry_msgs::PointStamped p;
+  p.header.frame_id = "map";
+  p.header.stamp = ros::Time::now();
+  g->clicked_pub_.publish(p);
+  EXPECT_TRUE(WaitFor(
+      [] {
+        std::lock_guard<std::mutex> lock(g->mutex_);
+        return g->max_particles_seen_ == 100000;
+      },
+      kWallLimit));
+  const double after = WaitConverged(since);
+  std::printf("[metrics] clicked point: converged after %.3f s\n", after);
+  ASSERT_TRUE(std::isfinite(after));
+  EXPECT_LE(after, kConvergeLimit);
+}
+
+TEST(SimGlobal, RecoversFromKidnapping) {
+  // Wait for a steady state first (a few seconds of tracking).
+  ros::WallDuration(2.0).sleep();
+  const auto route = sim::LoadRoute(std::string(MCL_SOURCE_DIR) + "/maps/basement.route.yaml");
+  const sim::PurePursuit path(route, sim::PurePursuit::Options());
+  Pose2 now;
+  {
+    std::lock_guard<std::mutex> lock(g->mutex_);
+    now = g->truth_;
+  }
+  // The route point farthest away among those >= 5 m off and turned >= 90 degrees.
+  Pose2 target = now;
+  double best = -1.0;
+  for (double s = 0.0; s < path.length(); s += 0.5) {
+    const sim::Waypoint a = path.PointAt(s), b = path.PointAt(s + 0.2);
+    const Pose2 q{a.x, a.y, std::atan2(b.y - a.y, b.x - a.x)};
+    const double d = std::hypot(q.x - now.x, q.y - now.y);
+    if (d >= 5.0 && std::abs(WrapAngle(q.theta - now.theta)) >= 0.5 * kPi && d > best) {
+      target = q;
+      best = d;
+    }
+  }
+  ASSERT_GT(best, 5.0);
+  const double since = g->Restart();
+  geometry_msgs::PoseStamped msg;
+  msg.header.frame_id = "map";
+  msg.pose.position.x = target.x;
+  msg.pose.position.y = target.y;
+  const YawQuaternion q = QuaternionFromYaw(target.theta);
+  msg.pose.orientation.z = q.z;
+  msg.pose.orientation.w = q.w;
+  g->teleport_pub_.publish(msg);
+  const double after = WaitConverged(since);
+  std::printf(
+      "[metrics] kidnapped %.1f m away: back after %.3f s; lost on status %d, on "
+      "diagnostics %d\n",
+      best, after, g->lost_seen_, g->diagnostics_lost_);
+  ASSERT_TRUE(std::isfinite(after));
+  EXPECT_LE(after, kConvergeLimit);
+  EXPECT_TRUE(g->lost_seen_);
+  EXPECT_TRUE(WaitFor(
+      [] {
+        std::lock_guard<std::mutex> lock(g->mutex_);
+        return g->lost_events_ >= 1.0;
+      },
+      10.0));
+}
+
+}  // namespace
+}  // namespace racecar_mcl
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "global_rostest");
+  ros::NodeHandle nh;
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  racecar_mcl::g = std::make_unique<racecar_mcl::Harness>();
+  const int result = RUN_ALL_TESTS();
+  racecar_mcl::g.reset();
+  spinner.stop();
+  ros::shutdown();
+  return result;
+}
