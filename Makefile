@@ -17,7 +17,7 @@ BENCH_OUT := results
 NOETIC := $(wildcard /opt/ros/noetic/setup.bash)
 ROS_ENV := $(if $(NOETIC),source /opt/ros/noetic/setup.bash &&,)
 
-.PHONY: all deps build test bench accuracy demo format clean
+.PHONY: all deps build test bench bench-global accuracy demo format clean
 
 all: build
 
@@ -35,6 +35,13 @@ test: deps build
 bench: build
 	@mkdir -p $(BENCH_OUT)
 	@$(SETUP) && bash scripts/run_benchmarks.sh $(BENCH_OUT)$(if $(NATIVE),/native,)
+
+# Global localization, kidnapping and false-lost trials in the simulator (global_bench):
+# writes results/global_localization.json and prints a table.
+bench-global: build
+	@mkdir -p $(BENCH_OUT)
+	@$(SETUP) && rosrun racecar_mcl global_bench --map $(abspath maps/basement.yaml) \
+	  --params $(abspath cfg/sim.yaml) --out $(abspath $(BENCH_OUT))/global_localization.json
 
 # Accuracy on recorded data replayed with mcl_replay: simulation scenarios and, with
 # ../shared/data, the Intel lab and Wean Hall logs (scripts/accuracy_bench.sh).

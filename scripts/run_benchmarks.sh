@@ -26,6 +26,9 @@ if [ -f "$shared/basement_fixed.map.yaml" ]; then
 fi
 methods=bresenham,ray_marching,cddt,pcddt,lut
 run mcl_bench basement --map "$root/maps/basement.yaml" --methods "$methods" --seconds 1
+# Global localization's particle counts (issue #7): the lut's speed per ray must hold.
+run mcl_bench basement_global --map "$root/maps/basement.yaml" --methods lut,pcddt \
+  --particles 4000,100000,200000 --seconds 1
 if [ -f "$shared/basement_fixed.map.yaml" ]; then
   run mcl_bench stata_fixed --map "$shared/basement_fixed.map.yaml" --methods "$methods" --seconds 1
 fi
