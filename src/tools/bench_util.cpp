@@ -83,7 +83,11 @@ JsonLine& JsonLine::Add(const std::string& key, const std::string& value) {
 
 JsonLine& JsonLine::Add(const std::string& key, double value) {
   char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.6g", std::isfinite(value) ? value : 0.0);
+  if (std::isfinite(value)) {
+    std::snprintf(buf, sizeof(buf), "%.6g", value);
+  } else {
+    std::snprintf(buf, sizeof(buf), "null");  // JSON has no NaN or infinity
+  }
   body_ += (body_.empty() ? "" : ", ") + ("\"" + key + "\": " + buf);
   return *this;
 }

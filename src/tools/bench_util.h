@@ -35,7 +35,8 @@ inline double Now() {
 /// The q-quantile (0..1) of values (nearest rank); 0 for no values.
 double Quantile(std::vector<double> values, double q);
 
-/// Builds one JSON object line: {"key": value, ...} in insertion order.
+/// Builds one JSON object line: {"key": value, ...} in insertion order; a non-finite double is
+/// null.
 class JsonLine {
  public:
   JsonLine& Add(const std::string& key, const std::string& value);

@@ -142,6 +142,9 @@ int Run(int argc, char** argv) {
       .Add("no_odometry", int64_t{c.no_odometry})
       .Add("no_laser_transform", int64_t{c.no_laser_transform})
       .Add("odom_rejected", int64_t{c.odom_rejected})
+      .Add("lost_events", static_cast<int64_t>(replay.core().counters().lost_events))
+      .Add("injected_particles", static_cast<int64_t>(replay.core().counters().injected_particles))
+      .Add("final_particles", static_cast<int64_t>(replay.core().filter().size()))
       .Add("wall_s", c.wall_s)
       .Add("scans_per_s", rate);
   std::printf(
