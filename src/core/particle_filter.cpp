@@ -107,18 +107,29 @@ double ParticleFilter::PositionSpread() const {
 }
 
 int64_t ParticleFilter::OccupiedBins() const {
-  bin_keys_.resize(static_cast<size_t>(size()));
+  // Open addressing over a power-of-two table at least twice the particle count: one pass, no
+  // sort; the table is reused (it grows only with the count).
+  size_t cap = 16;
+  while (cap < 2 * static_cast<size_t>(size())) cap <<= 1;
+  bin_keys_.assign(cap, 0);  // 0: empty slot (keys are stored + 1)
   const double sxy = 1.0 / options_.kld_bin_xy, st = 1.0 / options_.kld_bin_theta;
+  // 21 bits per coordinate: +-1 M bins, i.e. +-500 km at 0.5 m.
+  const auto bin = [](double v) {
+    return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
+  };
+  int64_t occupied = 0;
   for (int64_t i = 0; i < size(); ++i) {
-    // 21 bits per coordinate: +-1 M bins, i.e. +-500 km at 0.5 m.
-    const auto bin = [](double v) {
-      return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
-    };
-    bin_keys_[i] = bin(particles_(0, i) * sxy) << 42 | bin(particles_(1, i) * sxy) << 21 |
-                   bin((particles_(2, i) + kPi) * st);
+    const uint64_t key = (bin(particles_(0, i) * sxy) << 42 | bin(particles_(1, i) * sxy) << 21 |
+                          bin((particles_(2, i) + kPi) * st)) +
+                         1;
+    size_t slot = static_cast<size_t>(Mix64(key)) & (cap - 1);
+    while (bin_keys_[slot] != 0 && bin_keys_[slot] != key) slot = (slot + 1) & (cap - 1);
+    if (bin_keys_[slot] == 0) {
+      bin_keys_[slot] = key;
+      ++occupied;
+    }
   }
-  std::sort(bin_keys_.begin(), bin_keys_.end());
-  return std::unique(bin_keys_.begin(), bin_keys_.end()) - bin_keys_.begin();
+  return occupied;
 }
 
 void ParticleFilter::SetUniformWeights() {
