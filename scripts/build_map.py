@@ -51,6 +51,9 @@ import sys
 import time
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from map_io import write_map  # noqa: E402  (the scripts' shared map writer)
 import rosbag
 
 OCCUPIED, FREE, UNKNOWN = 0, 254, 205
@@ -338,26 +341,6 @@ def build(scans, poses, mount, resolution, margin, inf_clear, l_occ, l_free, l_c
         stats["occupied_updates"] += n_hit
         stats["free_updates"] += n_free
     return grid, stats
-
-
-def write_map(prefix, pixels, resolution, origin, comment):
-    """Writes PREFIX.pgm and PREFIX.yaml (map_server, trinary).
-
-    Args:
-        prefix: output path without extension.
-        pixels: uint8 [row, column], row 0 at the top.
-        resolution: metres per cell.
-        origin: (x, y) of the lower-left corner [m].
-        comment: first line of the yaml.
-    """
-    height, width = pixels.shape
-    with open(prefix + ".pgm", "wb") as f:
-        f.write(b"P5\n%d %d\n255\n" % (width, height))
-        f.write(pixels.tobytes())
-    with open(prefix + ".yaml", "w") as f:
-        f.write(f"# {comment}\nimage: {os.path.basename(prefix)}.pgm\n"
-                f"resolution: {resolution:g}\norigin: [{origin[0]:.4f}, {origin[1]:.4f}, 0.0]\n"
-                "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
 
 
 def main(argv=None):

@@ -35,6 +35,9 @@ import sys
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from map_io import write_map  # noqa: E402  (the scripts' shared map writer)
+
 UNKNOWN_PIXEL = 205
 
 
@@ -118,28 +121,6 @@ def to_pgm_pixels(cells):
     pixels = np.rint(255.0 * free).astype(np.uint8)  # 255 * (1 - p), p = 1 - free
     pixels[cells < 0] = UNKNOWN_PIXEL
     return np.ascontiguousarray(pixels.T[::-1])
-
-
-def write_map(prefix, pixels, resolution, origin=(0.0, 0.0, 0.0), comment=None):
-    """Writes a map_server pair PREFIX.pgm + PREFIX.yaml.
-
-    Args:
-        prefix: output path without extension.
-        pixels: uint8 array [row, column], row 0 at the top.
-        resolution: metres per cell.
-        origin: (x, y, yaw) of the lower-left pixel's corner.
-        comment: optional first line for the yaml.
-    """
-    height, width = pixels.shape
-    with open(prefix + ".pgm", "wb") as f:
-        f.write(b"P5\n%d %d\n255\n" % (width, height))
-        f.write(pixels.tobytes())
-    with open(prefix + ".yaml", "w") as f:
-        if comment:
-            f.write(f"# {comment}\n")
-        f.write(f"image: {os.path.basename(prefix)}.pgm\nresolution: {resolution:g}\n"
-                f"origin: [{origin[0]:.3f}, {origin[1]:.3f}, {origin[2]:.1f}]\nnegate: 0\n"
-                "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
 
 
 def main(argv=None):
