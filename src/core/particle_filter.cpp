@@ -82,6 +82,99 @@ void ParticleFilter::Resize(int64_t n) {
   indices_.resize(n);
 }
 
+PoseEstimate ParticleFilter::Estimate() const {
+  const PoseEstimate all = WeightedEstimate(particles_, weights_);
+  constexpr double kSpread = 0.5, kSpreadAngle = 0.3;           // [m], [rad]: one place
+  constexpr double kCell = 1.0, kCellAngle = 30.0 * kPi / 180;  // mode search cells
+  constexpr double kRadius = 1.0, kRadiusAngle = 0.5;           // the heaviest place
+  if (all.covariance(0, 0) + all.covariance(1, 1) < kSpread * kSpread &&
+      all.covariance(2, 2) < kSpreadAngle * kSpreadAngle) {
+    return all;
+  }
+  // Heaviest cell (open addressing as in OccupiedBins), then its weighted mean.
+  size_t cap = 16;
+  while (cap < 2 * static_cast<size_t>(size())) cap <<= 1;
+  bin_keys_.assign(cap, 0);
+  bin_weights_.assign(cap, 0.0);
+  const auto bin = [](double v) {
+    return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
+  };
+  auto key_of = [&](int64_t i) {
+    return (bin(particles_(0, i) / kCell) << 42 | bin(particles_(1, i) / kCell) << 21 |
+            bin((particles_(2, i) + kPi) / kCellAngle)) +
+           1;
+  };
+  for (int64_t i = 0; i < size(); ++i) {
+    const uint64_t key = key_of(i);
+    size_t slot = static_cast<size_t>(Mix64(key)) & (cap - 1);
+    while (bin_keys_[slot] != 0 && bin_keys_[slot] != key) slot = (slot + 1) & (cap - 1);
+    bin_keys_[slot] = key;
+    bin_weights_[slot] += weights_[i];
+  }
+  // The few heaviest cells (a place on a cell corner is split among up to eight of them);
+  // of the places around their means, the heaviest wins.
+  constexpr int kCandidates = 8;
+  std::pair<double, uint64_t> top[kCandidates] = {};
+  for (size_t slot = 0; slot < cap; ++slot) {
+    if (bin_keys_[slot] == 0 || bin_weights_[slot] <= top[kCandidates - 1].first) continue;
+    int k = kCandidates - 1;
+    while (k > 0 && top[k - 1].first < bin_weights_[slot]) {
+      top[k] = top[k - 1];
+      --k;
+    }
+    top[k] = {bin_weights_[slot], bin_keys_[slot]};
+  }
+  double best_total = -1.0;
+  Pose2 best_center;
+  for (const auto& [weight, key] : top) {
+    if (key == 0) break;
+    double sw = 0.0, sx = 0.0, sy = 0.0, ss = 0.0, sc = 0.0;
+    for (int64_t i = 0; i < size(); ++i) {
+      if (key_of(i) != key) continue;
+      const double w = weights_[i];
+      sw += w;
+      sx += w * particles_(0, i);
+      sy += w * particles_(1, i);
+      ss += w * std::sin(particles_(2, i));
+      sc += w * std::cos(particles_(2, i));
+    }
+    if (!(sw > 0.0)) continue;
+    const Pose2 c{sx / sw, sy / sw, std::atan2(ss, sc)};
+    double total = 0.0;
+    for (int64_t i = 0; i < size(); ++i) {
+      if (std::hypot(particles_(0, i) - c.x, particles_(1, i) - c.y) <= kRadius &&
+          std::abs(WrapAngle(particles_(2, i) - c.theta)) <= kRadiusAngle) {
+        total += weights_[i];
+      }
+    }
+    if (total > best_total) {
+      best_total = total;
+      best_center = c;
+    }
+  }
+  if (!(best_total > 0.0)) return all;
+  // The place: every particle near its centre, with its weights renormalised.
+  cluster_.resize(3, size());
+  cluster_weights_.resize(size());
+  int64_t n = 0;
+  double total = 0.0;
+  for (int64_t i = 0; i < size(); ++i) {
+    if (std::hypot(particles_(0, i) - best_center.x, particles_(1, i) - best_center.y) > kRadius ||
+        std::abs(WrapAngle(particles_(2, i) - best_center.theta)) > kRadiusAngle) {
+      continue;
+    }
+    cluster_.col(n) = particles_.col(i);
+    cluster_weights_[n] = weights_[i];
+    total += weights_[i];
+    ++n;
+  }
+  if (n == 0 || !(total > 0.0)) return all;
+  cluster_weights_.head(n) /= total;
+  PoseEstimate e = WeightedEstimate(cluster_.leftCols(n), cluster_weights_.head(n));
+  e.ess = all.ess;  // the ESS is the whole cloud's
+  return e;
+}
+
 void ParticleFilter::Replace(const Eigen::Ref<const Eigen::Matrix3Xf>& poses) {
   if (poses.cols() < 1) throw std::invalid_argument("ParticleFilter::Replace: no poses");
   Resize(poses.cols());

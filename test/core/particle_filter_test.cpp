@@ -356,3 +356,43 @@ TEST(KldSampling, ManyParticlesWhenSpreadFewWhenConverged) {
 
 }  // namespace
 }  // namespace racecar_mcl
+
+namespace racecar_mcl {
+namespace {
+
+// A cloud split between two places: the estimate is the heavier place's, not the point between
+// them; a single tight cloud keeps the plain weighted mean.
+TEST(ParticleFilter, EstimateOfATwoPlaceCloudIsTheHeavierPlace) {
+  ParticleFilterOptions o;
+  o.particles = 2000;
+  o.threads = 1;
+  ParticleFilter pf(o);
+  pf.InitGaussian(Pose2{0, 0, 0}, Eigen::Matrix3d::Identity() * 1e-4);
+  const PoseEstimate tight = pf.Estimate();
+  const PoseEstimate plain = WeightedEstimate(pf.particles(), pf.weights());
+  EXPECT_EQ(tight.mean.x, plain.mean.x);
+  // Another filter with 40 % of its particles moved 10 m away and turned by 1 rad.
+  ParticleFilter two(o);
+  two.InitGaussian(Pose2{0, 0, 0}, Eigen::Matrix3d::Identity() * 1e-4);
+  ASSERT_TRUE(two.Correct(
+      [](const Eigen::Ref<const Eigen::Matrix3Xf>&, int64_t begin, int64_t end, double* out) {
+        for (int64_t i = begin; i < end; ++i) out[i - begin] = 0.0;
+      }));
+  Eigen::Matrix3Xf moved = two.particles();
+  for (int64_t i = 0; i < moved.cols(); i += 5) {
+    for (int r = 0; r < 2 && i + r < moved.cols(); ++r) {
+      moved(0, i + r) += 10.0f;
+      moved(2, i + r) += 1.0f;
+    }
+  }
+  two.Replace(moved);
+  const PoseEstimate e = two.Estimate();
+  EXPECT_NEAR(e.mean.x, 0.0, 0.01);  // the 60 % place
+  EXPECT_NEAR(e.mean.theta, 0.0, 0.01);
+  EXPECT_LT(e.covariance(0, 0), 0.01);
+  const PoseEstimate mean = WeightedEstimate(two.particles(), two.weights());
+  EXPECT_NEAR(mean.mean.x, 4.0, 0.05);  // what the plain mean would have said
+}
+
+}  // namespace
+}  // namespace racecar_mcl

@@ -4,8 +4,9 @@
 //     comes within 0.25 m / 0.25 rad of the truth (held 1 s) while the car drives; the particle
 //     count then shrinks (KLD);
 //  2. /clicked_point does the same again;
-//  3. kidnapping (the simulator's /sim/teleport, >= 5 m and >= 90 degrees away) puts the filter
-//     into the lost state (~status.lost, /diagnostics "lost") and it finds the car again.
+//  3. kidnapping (the simulator's /sim/teleport, >= 5 m and >= 90 degrees away), more than 10 s
+//     after the last global initialisation, puts the filter into the lost state (~status.lost,
+//     /diagnostics "lost") and it finds the car again.
 // Times are sim time; the harness waits on wall time with generous limits.
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PointStamped.h>
@@ -179,8 +180,10 @@ TEST(SimGlobal, ClickedPointRespreadsAndConvergesAgain) {
 }
 
 TEST(SimGlobal, RecoversFromKidnapping) {
-  // Wait for a steady state first (a few seconds of tracking).
-  ros::WallDuration(2.0).sleep();
+  // Past the 10 s after the last global initialisation in which the localizer keeps injecting
+  // scan-matched particles anyway (that would find the car before it is lost), and tracking.
+  const double clicked = g->TruthStamp();
+  ASSERT_TRUE(WaitFor([&] { return g->TruthStamp() > clicked + 12.0; }, kWallLimit));
   const auto route = sim::LoadRoute(std::string(MCL_SOURCE_DIR) + "/maps/basement.route.yaml");
   const sim::PurePursuit path(route, sim::PurePursuit::Options());
   Pose2 now;

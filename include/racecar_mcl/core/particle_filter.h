@@ -114,8 +114,12 @@ class ParticleFilter {
   /// mean likelihood, log sum_i w_i L_i (augmented MCL's w_avg, in the log domain). NaN before.
   double last_log_marginal() const { return last_log_marginal_; }
 
-  /// The weighted mean and covariance of the particles, and the ESS.
-  PoseEstimate Estimate() const { return WeightedEstimate(particles_, weights_); }
+  /// The weighted mean and covariance of the particles, and the ESS. A cloud spread wider
+  /// than 0.5 m (RMS) or 0.3 rad may hold several places at once, whose mean lies between
+  /// them: then the estimate is that of the heaviest place (amcl reports its heaviest
+  /// cluster likewise): of the places within 1 m and 0.5 rad of the means of the eight
+  /// heaviest 1 m x 1 m x 30 degree cells, the one holding the most weight.
+  PoseEstimate Estimate() const;
 
   int64_t size() const { return particles_.cols(); }
   const Eigen::Matrix3Xf& particles() const { return particles_; }
@@ -137,10 +141,13 @@ class ParticleFilter {
   Eigen::Matrix3Xf resampled_;  ///< scratch for resampling
   Eigen::VectorXd log_weights_;
   Eigen::VectorXd weights_;
-  Eigen::VectorXd log_likelihood_;          ///< scratch for Correct
-  Eigen::VectorXd cumulative_;              ///< scratch for resampling
-  Eigen::VectorXi indices_;                 ///< scratch for resampling
-  mutable std::vector<uint64_t> bin_keys_;  ///< scratch for OccupiedBins
+  Eigen::VectorXd log_likelihood_;           ///< scratch for Correct
+  Eigen::VectorXd cumulative_;               ///< scratch for resampling
+  Eigen::VectorXi indices_;                  ///< scratch for resampling
+  mutable std::vector<uint64_t> bin_keys_;   ///< scratch for OccupiedBins and Estimate
+  mutable std::vector<double> bin_weights_;  ///< scratch for Estimate
+  mutable Eigen::Matrix3Xf cluster_;         ///< scratch for Estimate
+  mutable Eigen::VectorXd cluster_weights_;
   uint64_t predictions_ = 0;
   uint64_t resamplings_ = 0;
   uint64_t initialisations_ = 0;
