@@ -27,27 +27,17 @@
 
 #include "racecar_mcl/core/pose2.h"
 #include "racecar_mcl/sim/pure_pursuit.h"
+#include "rostest_util.h"
 
 namespace racecar_mcl {
 namespace {
 
+using rostest_util::FromMsg;
+using rostest_util::WaitFor;
+
 constexpr double kXy = 0.25, kYaw = 0.25, kHold = 1.0;
 constexpr double kConvergeLimit = 15.0;  // [s] sim time (the benchmark's target is 10 s)
 constexpr double kWallLimit = 120.0;     // [s] wall time for anything to happen
-
-bool WaitFor(const std::function<bool()>& done, double timeout) {
-  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
-  while (ros::ok() && ros::WallTime::now() < end) {
-    if (done()) return true;
-    ros::WallDuration(0.02).sleep();
-  }
-  return done();
-}
-
-Pose2 FromMsg(const geometry_msgs::Pose& p) {
-  const auto& q = p.orientation;
-  return Pose2{p.position.x, p.position.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
-}
 
 class Harness {
  public:

@@ -32,9 +32,12 @@
 
 #include "feeder_core.h"
 #include "racecar_mcl/core/pose2.h"
+#include "rostest_util.h"
 
 namespace racecar_mcl {
 namespace {
+
+using rostest_util::FromMsg;
 
 // What the issue asks of the localizer on test_feeder's data.
 constexpr double kConvergenceWindow = 3.0;   // [s] after the initial pose
@@ -76,11 +79,6 @@ struct Counts {
   size_t truth = 0, scans = 0, poses = 0, pose_odom = 0, inferred = 0, ess = 0, map_tf = 0;
 };
 
-Pose2 FromMsg(const geometry_msgs::Pose& p) {
-  const auto& q = p.orientation;
-  return Pose2{p.position.x, p.position.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
-}
-
 Pose2 FromMsg(const geometry_msgs::Transform& t) {
   const auto& q = t.rotation;
   return Pose2{t.translation.x, t.translation.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
@@ -115,14 +113,8 @@ class Harness {
   tf2_ros::Buffer& tf() { return tf_buffer_; }
   ros::Publisher& initial_pose_pub() { return initial_pose_pub_; }
 
-  /// Polls `done` every 20 ms for up to `timeout` s of wall time.
   static bool WaitFor(const std::function<bool()>& done, double timeout) {
-    const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
-    while (ros::ok() && ros::WallTime::now() < end) {
-      if (done()) return true;
-      ros::WallDuration(0.02).sleep();
-    }
-    return done();
+    return rostest_util::WaitFor(done, timeout);
   }
 
   Counts counts() {

@@ -29,9 +29,13 @@
 
 #include "racecar_mcl/core/pose2.h"
 #include "racecar_mcl/sim/pose_error.h"
+#include "rostest_util.h"
 
 namespace racecar_mcl {
 namespace {
+
+using rostest_util::FromMsg;
+using rostest_util::WaitFor;
 
 // Convergence as scripts/mcl_report.py defines it: position and heading errors below these for
 // kHold s in a row.
@@ -39,21 +43,6 @@ constexpr double kConvergedXy = 0.10;     // [m]
 constexpr double kConvergedYaw = 0.05;    // [rad]
 constexpr double kHold = 1.0;             // [s]
 constexpr double kStartupTimeout = 60.0;  // [s] wall: nodes up, map loaded (generous)
-
-Pose2 FromMsg(const geometry_msgs::Pose& p) {
-  const auto& q = p.orientation;
-  return Pose2{p.position.x, p.position.y, YawFromQuaternion(q.x, q.y, q.z, q.w)};
-}
-
-/// Polls `done` every 20 ms for up to `timeout` s of wall time.
-bool WaitFor(const std::function<bool()>& done, double timeout) {
-  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
-  while (ros::ok() && ros::WallTime::now() < end) {
-    if (done()) return true;
-    ros::WallDuration(0.02).sleep();
-  }
-  return done();
-}
 
 double Quantile(std::vector<double> v, double q) {
   if (v.empty()) return std::nan("");
