@@ -216,7 +216,8 @@ void BagReplay::Run(const std::function<void(long, long)>& progress) {
       } else if (reference.empty()) {
         throw std::runtime_error("no way to start: give an initial pose, --global or a reference");
       } else {
-        continue;  // the reference starts later
+        ++counters_.before_reference;  // the reference, hence the start, begins later
+        continue;
       }
       started = true;
     }

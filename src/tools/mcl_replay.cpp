@@ -141,6 +141,7 @@ int Run(int argc, char** argv) {
       .Add("scans_rejected", int64_t{c.scans_rejected})
       .Add("no_odometry", int64_t{c.no_odometry})
       .Add("no_laser_transform", int64_t{c.no_laser_transform})
+      .Add("before_reference", int64_t{c.before_reference})
       .Add("odom_rejected", int64_t{c.odom_rejected})
       .Add("lost_events", static_cast<int64_t>(replay.core().counters().lost_events))
       .Add("injected_particles", static_cast<int64_t>(replay.core().counters().injected_particles))

@@ -79,6 +79,11 @@ TEST(BagReplay, TracksTheRecordedTruthAndCountsFaults) {
   EXPECT_EQ(c.odom_rejected, 3);        // the backward odometry messages
   EXPECT_EQ(c.processed, 799);
   EXPECT_EQ(c.no_odometry, 0);
+  EXPECT_EQ(c.before_reference, 0);
+  // Every scan is accounted for.
+  EXPECT_EQ(c.processed + c.stamps_out_of_order + c.scans_rejected + c.no_odometry +
+                c.no_laser_transform + c.before_reference,
+            c.scans);
   EXPECT_EQ(c.reference_missing, 0);
   EXPECT_GT(calls, 10);
   EXPECT_EQ(last_done, 801);

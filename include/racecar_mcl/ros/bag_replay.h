@@ -61,6 +61,7 @@ struct ReplayCounters {
   long scans_rejected = 0;  ///< bad scans (core's reasons)
   long no_odometry = 0;
   long no_laser_transform = 0;
+  long before_reference = 0;  ///< skipped until the reference (the start) begins
   long odom_messages = 0;
   long odom_rejected = 0;  ///< non-finite, or not after the previous one
   long reference_poses = 0;
