@@ -151,9 +151,10 @@ int Run(int argc, char** argv) {
   std::printf(
       "mcl_replay: %ld scans in %.2f s (%.0f scans/s): %ld estimates (%ld corrections); "
       "dropped: %ld stamps out of order, %ld rejected, %ld without odometry, %ld "
-      "without a laser transform; %ld odometry messages refused\n",
+      "without a laser transform, %ld before the reference began; %ld odometry messages "
+      "refused\n",
       c.scans, c.wall_s, rate, c.processed, c.corrections, c.stamps_out_of_order, c.scans_rejected,
-      c.no_odometry, c.no_laser_transform, c.odom_rejected);
+      c.no_odometry, c.no_laser_transform, c.before_reference, c.odom_rejected);
   // Scan agreement (no reference needed): converged when at least --agree-fraction of the
   // beams agree with the map for --agree-hold s in a row. On a simulated run tracking gives
   // 0.97, a pose off by the small map's 180-degree symmetry 0.75.
