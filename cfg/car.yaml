@@ -94,5 +94,6 @@ recovery: true
 recovery_alpha_slow: 0.001   # long-term average's rate per correction, in (0, 1)
 recovery_alpha_fast: 0.1     # short-term average's rate, in (alpha_slow, 1]
 recovery_lost_drop: 1.0      # [nats per beam] lost below long-term minus this
+recovery_lost_after: 10      # corrections the drop must last (0.25 s at 40 Hz)
 recovery_inject_fraction: 0.1  # share of the particles replaced per correction while lost
 recovery_candidates: 50      # free-space candidates scored per injected particle

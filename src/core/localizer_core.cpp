@@ -48,6 +48,10 @@ void RecoveryOptions::Validate() const {
     throw std::invalid_argument("recovery candidates_per_particle must be in [1, 1000], got " +
                                 std::to_string(candidates_per_particle));
   }
+  if (lost_after < 1 || lost_after > 10000) {
+    throw std::invalid_argument("recovery lost_after must be in [1, 10000], got " +
+                                std::to_string(lost_after));
+  }
   if (global_candidates < 0 || global_candidates > 1000) {
     throw std::invalid_argument("recovery global_candidates must be in [0, 1000], got " +
                                 std::to_string(global_candidates));
@@ -248,6 +252,7 @@ bool LocalizerCore::SetGlobal() {
 void LocalizerCore::ResetLikelihoodAverages() {
   has_averages_ = false;
   lost_ = false;
+  below_ = 0;
 }
 
 bool LocalizerCore::SampleFromScan(int64_t k, int candidates_per_pose, Rng& rng) {
@@ -401,7 +406,10 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
       ell_slow_ += ro.alpha_slow * (ell - ell_slow_);
     }
     const bool was_lost = lost_;
-    lost_ = ell_fast_ < ell_slow_ - ro.lost_drop;
+    // Lost once the drop has lasted lost_after corrections: a brief dip (a corner the map
+    // draws a little differently) is not a kidnapping.
+    below_ = ell_fast_ < ell_slow_ - ro.lost_drop ? below_ + 1 : 0;
+    lost_ = below_ >= ro.lost_after;
     counters_.lost_events += lost_ && !was_lost;
     r.log_likelihood = ell;
     r.log_likelihood_fast = ell_fast_;

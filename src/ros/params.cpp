@@ -144,6 +144,7 @@ void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings*
   Read(pnh, "recovery_alpha_slow", &rec.alpha_slow);
   Read(pnh, "recovery_alpha_fast", &rec.alpha_fast);
   Read(pnh, "recovery_lost_drop", &rec.lost_drop);
+  Read(pnh, "recovery_lost_after", &rec.lost_after);
   Read(pnh, "recovery_inject_fraction", &rec.inject_fraction);
   Read(pnh, "recovery_candidates", &rec.candidates_per_particle);
   Read(pnh, "global_candidates", &rec.global_candidates);

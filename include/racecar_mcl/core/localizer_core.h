@@ -23,14 +23,16 @@ namespace racecar_mcl {
 /// 61-beam scan likelihood varies by e^10 from scan to scan while tracking, so the linear ratio
 /// w_fast / w_slow of Thrun's formulation would inject all the time; per-beam log averages
 /// vary by a few tenths of a nat while tracking and drop by several nats when lost.
-/// Lost when ell_fast < ell_slow - lost_drop; while lost, each correction replaces
-/// inject_fraction of the particles by poses drawn from the free space and kept by how well
-/// their scans match the map (candidates_per_particle candidates per injected particle).
+/// Lost when ell_fast < ell_slow - lost_drop for lost_after corrections in a row; while lost, each
+/// correction replaces inject_fraction of the particles by poses drawn from the free space and kept
+/// by how well their scans match the map (candidates_per_particle candidates per injected
+/// particle).
 struct RecoveryOptions {
   bool enabled = true;
   double alpha_slow = 0.001;         ///< in (0, 1): long-term average's rate per correction
   double alpha_fast = 0.1;           ///< in (alpha_slow, 1]: short-term average's rate
   double lost_drop = 1.0;            ///< [nats per beam] > 0
+  int lost_after = 10;               ///< corrections the drop must last, in [1, 10000]
   double inject_fraction = 0.1;      ///< in (0, 1]
   int candidates_per_particle = 50;  ///< in [1, 1000]
   /// A global initialisation draws its particles at the first scan from this many uniform
@@ -222,6 +224,7 @@ class LocalizerCore {
   bool has_averages_ = false;
   double ell_fast_ = 0.0, ell_slow_ = 0.0;
   bool lost_ = false;
+  int below_ = 0;  // corrections in a row below the lost threshold
   uint64_t recoveries_ = 0;
   Eigen::Matrix3Xf candidates_, picked_;  // recovery scratch (allocated when first lost)
   Eigen::VectorXd candidate_loglik_, candidate_weights_, candidate_cumulative_;
