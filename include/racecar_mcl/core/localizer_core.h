@@ -19,14 +19,14 @@
 namespace racecar_mcl {
 
 /// Recovery from a wrong estimate (kidnapping, a bad initial pose): augmented MCL's short- and
-/// long-term averages of the measurement likelihood, kept in the log domain per beam. A
-/// 61-beam scan likelihood varies by e^10 from scan to scan while tracking, so the linear ratio
-/// w_fast / w_slow of Thrun's formulation would inject all the time; per-beam log averages
-/// vary by a few tenths of a nat while tracking and drop by several nats when lost.
-/// Lost when ell_fast < ell_slow - lost_drop for lost_after corrections in a row; while lost, each
-/// correction replaces inject_fraction of the particles by poses drawn from the free space and kept
-/// by how well their scans match the map (candidates_per_particle candidates per injected
-/// particle).
+/// long-term averages of the measurement likelihood, kept in the log domain per beam. A scan's
+/// log-likelihood sums 61 or more beams, so a few tenths of a nat per beam between scans would
+/// already swing Thrun's linear ratio w_fast / w_slow by e^10 or more; per-beam log averages
+/// can be compared with a threshold in nats.
+/// Lost when ell_fast < ell_slow - lost_drop for lost_after corrections in a row; while lost,
+/// each correction replaces inject_fraction of the particles by poses drawn from the free
+/// space and kept by how well their scans match the map (candidates_per_particle candidates
+/// per injected particle).
 struct RecoveryOptions {
   bool enabled = true;
   double alpha_slow = 0.001;         ///< in (0, 1): long-term average's rate per correction
