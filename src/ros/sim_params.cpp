@@ -13,15 +13,10 @@ namespace {
 
 bool FileExists(const std::string& path) { return std::ifstream(path).good(); }
 
-/// maps/small.yaml -> maps/small.route.yaml
+/// The map's route file if it exists, else "".
 std::string DefaultRoute(const std::string& map_file) {
-  const std::string ext = ".yaml";
-  if (map_file.size() <= ext.size() ||
-      map_file.compare(map_file.size() - ext.size(), ext.size(), ext) != 0) {
-    return "";
-  }
-  const std::string route = map_file.substr(0, map_file.size() - ext.size()) + ".route.yaml";
-  return FileExists(route) ? route : "";
+  const std::string route = sim::RouteFileFor(map_file);
+  return !route.empty() && FileExists(route) ? route : "";
 }
 
 void RequireNonNegative(double v, const char* name) {

@@ -168,5 +168,34 @@ std::vector<Waypoint> LoadRoute(const std::string& yaml_path) {
   return out;
 }
 
+Pose2 PurePursuit::PoseAt(double s) const {
+  const Waypoint a = PointAt(s), b = PointAt(s + 0.2);
+  return Pose2{a.x, a.y, std::atan2(b.y - a.y, b.x - a.x)};
+}
+
+std::optional<Pose2> PurePursuit::FarthestPose(const Pose2& from, double min_distance,
+                                               double min_turn) const {
+  std::optional<Pose2> best;
+  double best_d = -1.0;
+  for (double s = 0.0; s < length(); s += 0.5) {
+    const Pose2 p = PoseAt(s);
+    const double d = std::hypot(p.x - from.x, p.y - from.y);
+    if (d >= min_distance && std::abs(WrapAngle(p.theta - from.theta)) >= min_turn && d > best_d) {
+      best = p;
+      best_d = d;
+    }
+  }
+  return best;
+}
+
+std::string RouteFileFor(const std::string& map_yaml) {
+  const std::string ext = ".yaml";
+  if (map_yaml.size() <= ext.size() ||
+      map_yaml.compare(map_yaml.size() - ext.size(), ext.size(), ext) != 0) {
+    return "";
+  }
+  return map_yaml.substr(0, map_yaml.size() - ext.size()) + ".route.yaml";
+}
+
 }  // namespace sim
 }  // namespace racecar_mcl

@@ -52,12 +52,6 @@ struct Trial {
   int64_t final_particles = 0;  // at the end
 };
 
-/// A pose on the route at arc length s, heading along it.
-Pose2 RoutePose(const sim::PurePursuit& route, double s) {
-  const sim::Waypoint a = route.PointAt(s), b = route.PointAt(s + 0.2);
-  return Pose2{a.x, a.y, std::atan2(b.y - a.y, b.x - a.x)};
-}
-
 /// Runs one trial for `seconds` of sim time. `global`: uniform start; else a Gaussian 0.3 m off.
 /// `kidnap_at` > 0: teleport then and time the recovery from there.
 Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, bool global,
@@ -67,7 +61,7 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
   so.odometry.condition = condition;
   sim::PurePursuit route(setup.route, sim::PurePursuit::Options());
   Rng rng(seed, 77);
-  const Pose2 start = RoutePose(route, rng.Uniform() * route.length());
+  const Pose2 start = route.PoseAt(rng.Uniform() * route.length());
   sim::Simulation sim(setup.grid, setup.route, so, start);
   LocalizerOptions o = setup.options;
   o.filter.seed = seed;
@@ -93,18 +87,8 @@ Trial Run(const Setup& setup, uint64_t seed, sim::OdometryCondition condition, b
     sim.Step();
     if (kidnap_at > 0.0 && !kidnapped && sim.time() >= kidnap_at) {
       // The route point farthest from here among those >= 5 m away and turned >= 90 degrees.
-      const Pose2 now = sim.truth();
-      Pose2 best = now;
-      double best_d = -1.0;
-      for (double s = 0.0; s < route.length(); s += 0.5) {
-        const Pose2 p = RoutePose(route, s);
-        const double d = std::hypot(p.x - now.x, p.y - now.y);
-        if (d >= 5.0 && std::abs(WrapAngle(p.theta - now.theta)) >= 0.5 * kPi && d > best_d) {
-          best = p;
-          best_d = d;
-        }
-      }
-      if (best_d > 0.0 && sim.Teleport(best)) {
+      const std::optional<Pose2> target = route.FarthestPose(sim.truth(), 5.0, 0.5 * kPi);
+      if (target && sim.Teleport(*target)) {
         kidnapped = true;
         kidnap_time = sim.time();
         t.clear();
@@ -151,8 +135,7 @@ int Main(int argc, char** argv) {
   const ros_glue::LayeredParams lower(top, file);
   ros_glue::LoadParameters(ros_glue::LayeredParams(set, lower), &setup.options, &ros);
   setup.grid = std::make_shared<const OccupancyGrid>(LoadMap(map));
-  std::string route_file = map.substr(0, map.size() - 5) + ".route.yaml";
-  setup.route = sim::LoadRoute(route_file);
+  setup.route = sim::LoadRoute(sim::RouteFileFor(map));
   setup.bundle = BuildMapBundle(setup.grid, setup.options);
   const int runs = flags.GetInt("runs", 20), kidnap_runs = flags.GetInt("kidnap-runs", 20);
   const int global_particles = setup.options.filter.max_particles;

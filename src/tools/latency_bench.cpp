@@ -37,8 +37,7 @@ int Run() {
   double rate = 40.0, duration = 20.0, speed = 2.0, tolerance = 0.1, warmup = 3.0;
   int beams = 1081;
   pnh.param<std::string>("map_file", map_file, "maps/basement.yaml");
-  pnh.param<std::string>("route_file", route_file,
-                         map_file.substr(0, map_file.size() - 5) + ".route.yaml");
+  pnh.param<std::string>("route_file", route_file, sim::RouteFileFor(map_file));
   pnh.param("rate", rate, rate);
   pnh.param("duration", duration, duration);
   pnh.param("speed", speed, speed);

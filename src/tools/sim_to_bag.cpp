@@ -23,11 +23,7 @@ int Run(int argc, char** argv) {
     throw std::invalid_argument("--map and --out are required");
   }
   const std::string map = flags.Get("map", "");
-  std::string route = map;
-  if (route.size() > 5 && route.compare(route.size() - 5, 5, ".yaml") == 0) {
-    route = route.substr(0, route.size() - 5) + ".route.yaml";
-  }
-  route = flags.Get("route", route);
+  const std::string route = flags.Get("route", sim::RouteFileFor(map));
   sim::SimulationOptions o;
   o.odometry.condition = sim::ParseOdometryCondition(flags.Get("odometry-noise", "gaussian"));
   o.seed = static_cast<uint64_t>(flags.GetInt("seed", 1));

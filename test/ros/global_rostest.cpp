@@ -182,18 +182,10 @@ TEST(SimGlobal, RecoversFromKidnapping) {
     now = g->truth_;
   }
   // The route point farthest away among those >= 5 m off and turned >= 90 degrees.
-  Pose2 target = now;
-  double best = -1.0;
-  for (double s = 0.0; s < path.length(); s += 0.5) {
-    const sim::Waypoint a = path.PointAt(s), b = path.PointAt(s + 0.2);
-    const Pose2 q{a.x, a.y, std::atan2(b.y - a.y, b.x - a.x)};
-    const double d = std::hypot(q.x - now.x, q.y - now.y);
-    if (d >= 5.0 && std::abs(WrapAngle(q.theta - now.theta)) >= 0.5 * kPi && d > best) {
-      target = q;
-      best = d;
-    }
-  }
-  ASSERT_GT(best, 5.0);
+  const std::optional<Pose2> found = path.FarthestPose(now, 5.0, 0.5 * kPi);
+  ASSERT_TRUE(found.has_value());
+  const Pose2 target = *found;
+  const double best = std::hypot(target.x - now.x, target.y - now.y);
   const double since = g->Restart();
   geometry_msgs::PoseStamped msg;
   msg.header.frame_id = "map";

@@ -91,3 +91,35 @@ TEST(PurePursuit, FollowsSmallRouteForLaps) {
 }  // namespace
 }  // namespace sim
 }  // namespace racecar_mcl
+
+namespace racecar_mcl {
+namespace sim {
+namespace {
+
+TEST(PurePursuit, PosesAlongTheRouteAndKidnappingTargets) {
+  // A 10 x 4 m counterclockwise rectangle.
+  const PurePursuit r({{0, 0}, {10, 0}, {10, 4}, {0, 4}}, PurePursuit::Options());
+  const Pose2 p = r.PoseAt(3.0);
+  EXPECT_NEAR(p.x, 3.0, 1e-12);
+  EXPECT_NEAR(p.theta, 0.0, 1e-12);
+  EXPECT_NEAR(r.PoseAt(12.0).theta, 0.5 * kPi, 1e-12);  // the right side, heading +y
+  // From (1, 0) heading +x: the farthest pose >= 5 m away and turned >= 90 degrees is on the
+  // top side (heading -x) at its far corner (10, 4) - 0.2 m of heading lookahead aside.
+  const auto t = r.FarthestPose(Pose2{1, 0, 0}, 5.0, 0.5 * kPi);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_GE(std::hypot(t->x - 1.0, t->y), 5.0);
+  EXPECT_GE(std::abs(WrapAngle(t->theta)), 0.5 * kPi);
+  EXPECT_NEAR(t->x, 10.0, 0.51);
+  EXPECT_NEAR(t->y, 4.0, 0.51);
+  EXPECT_FALSE(r.FarthestPose(Pose2{1, 0, 0}, 50.0, 0.5 * kPi).has_value());
+}
+
+TEST(RouteFileFor, ReplacesTheYamlExtension) {
+  EXPECT_EQ(RouteFileFor("/a/maps/small.yaml"), "/a/maps/small.route.yaml");
+  EXPECT_EQ(RouteFileFor("small.pgm"), "");
+  EXPECT_EQ(RouteFileFor(".yaml"), "");
+}
+
+}  // namespace
+}  // namespace sim
+}  // namespace racecar_mcl

@@ -2,6 +2,7 @@
 // route of waypoints, tracking its progress so that it never jumps to a far part of the route.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,12 @@ class PurePursuit {
   double length() const { return cumulative_.back(); }
   /// Point at arc length s [m] (any value; wrapped around the loop).
   Waypoint PointAt(double s) const;
+  /// Pose at arc length s [m]: PointAt(s), heading along the route (towards PointAt(s + 0.2)).
+  Pose2 PoseAt(double s) const;
+  /// A kidnapping target: of the route poses every 0.5 m that are at least `min_distance` [m]
+  /// from `from` and turned at least `min_turn` [rad] from its heading, the farthest; nullopt
+  /// if there is none.
+  std::optional<Pose2> FarthestPose(const Pose2& from, double min_distance, double min_turn) const;
   const std::vector<Waypoint>& route() const { return route_; }
 
  private:
@@ -78,6 +85,10 @@ class PurePursuit {
 /// Reads the `waypoints` list ([[x, y], ...] in metres) of a route yaml such as
 /// maps/small.route.yaml. Throws std::runtime_error naming the file and the problem.
 std::vector<Waypoint> LoadRoute(const std::string& yaml_path);
+
+/// The route file that goes with a map: maps/small.yaml -> maps/small.route.yaml; "" for a name
+/// that does not end in .yaml.
+std::string RouteFileFor(const std::string& map_yaml);
 
 }  // namespace sim
 }  // namespace racecar_mcl
