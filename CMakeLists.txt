@@ -86,6 +86,7 @@ add_library(racecar_mcl_ros
   src/ros/evaluator.cpp
   src/ros/bag_replay.cpp
   src/ros/sim_bag.cpp
+  src/ros/sim_messages.cpp
 )
 target_include_directories(racecar_mcl_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(racecar_mcl_ros racecar_mcl_core racecar_mcl_sim yaml-cpp ${catkin_LIBRARIES})

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "racecar_mcl/ros/conversions.h"
+#include "racecar_mcl/ros/sim_messages.h"
 
 namespace racecar_mcl {
 namespace ros_glue {
@@ -36,53 +37,33 @@ long WriteSimulationBag(sim::Simulation* sim, const std::string& path,
   const long backward_every = every(expected_odom, options.backward_odometry);
 
   tf2_msgs::TFMessage mount;
-  geometry_msgs::TransformStamped t;
-  t.header.stamp = start;
-  t.header.frame_id = "base_link";
-  t.child_frame_id = "laser";
-  t.transform = ToTransformMsg(sim->options().laser_mount);
-  mount.transforms.push_back(t);
+  mount.transforms.push_back(
+      TransformMessage(start, "base_link", "laser", sim->options().laser_mount));
   bag.write("/tf_static", start, mount);
 
-  const sim::LidarSimOptions& l = sim->options().lidar;
   long scans = 0, odoms = 0, repeated = 0, backward = 0;
   ros::Time last_scan_stamp;
   for (int64_t tick = 0; tick <= ticks; ++tick) {
     if (tick > 0) sim->Step();
     const ros::Time stamp = stamp_of(tick);
     if (sim->odom_due()) {
-      nav_msgs::Odometry odom;
-      odom.header.stamp = stamp;
+      nav_msgs::Odometry odom = OdometryMessage(*sim, stamp, "odom", "base_link");
       if (backward_every > 0 && odoms > 0 && odoms % backward_every == 0 &&
           backward < options.backward_odometry) {
         odom.header.stamp = stamp - ros::Duration(0.5);
         ++backward;
       }
-      odom.header.frame_id = "odom";
-      odom.child_frame_id = "base_link";
-      odom.pose.pose = ToPoseMsg(sim->odom_pose());
-      odom.twist.twist.linear.x = sim->odom_speed();
-      odom.twist.twist.angular.z = sim->odom_yaw_rate();
       bag.write("/odom", stamp, odom);
       ++odoms;
     }
     if (sim->scan_due()) {
-      sensor_msgs::LaserScan scan;
-      scan.header.stamp = stamp;
+      sensor_msgs::LaserScan scan = ScanMessage(*sim, stamp, "laser");
       if (repeat_every > 0 && scans > 0 && scans % repeat_every == 0 &&
           repeated < options.repeated_scan_stamps) {
         scan.header.stamp = last_scan_stamp;
         ++repeated;
       }
       last_scan_stamp = scan.header.stamp;
-      scan.header.frame_id = "laser";
-      scan.angle_min = static_cast<float>(l.angle_min());
-      scan.angle_increment = static_cast<float>(l.angle_increment());
-      scan.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
-      scan.scan_time = 1.0f / sim->options().scan_rate;
-      scan.range_min = static_cast<float>(l.range_min);
-      scan.range_max = static_cast<float>(l.range_max);
-      scan.ranges = sim->scan();
       bag.write("/scan", stamp, scan);
       geometry_msgs::PoseStamped ref;
       ref.header.stamp = stamp;

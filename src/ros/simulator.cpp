@@ -13,6 +13,7 @@
 
 #include "racecar_mcl/core/map_loader.h"
 #include "racecar_mcl/ros/conversions.h"
+#include "racecar_mcl/ros/sim_messages.h"
 
 namespace racecar_mcl {
 namespace ros_glue {
@@ -21,16 +22,6 @@ namespace {
 // When the simulation falls this far behind its wall-clock schedule [s], it re-bases the
 // schedule instead of running a burst to catch up.
 constexpr double kMaxLag = 0.25;
-
-geometry_msgs::TransformStamped Transform(const ros::Time& stamp, const std::string& parent,
-                                          const std::string& child, const Pose2& pose) {
-  geometry_msgs::TransformStamped t;
-  t.header.stamp = stamp;
-  t.header.frame_id = parent;
-  t.child_frame_id = child;
-  t.transform = ToTransformMsg(pose);
-  return t;
-}
 
 }  // namespace
 
@@ -77,8 +68,8 @@ Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
           ready_[topic] = msg->data;
         }));
   }
-  static_broadcaster_.sendTransform(Transform(start_stamp_, settings_.base_frame,
-                                              settings_.laser_frame, settings_.sim.laser_mount));
+  static_broadcaster_.sendTransform(TransformMessage(
+      start_stamp_, settings_.base_frame, settings_.laser_frame, settings_.sim.laser_mount));
   ROS_INFO("racecar_mcl simulator: map %s, %s, odometry noise '%s', seed %lu, rate %.1fx",
            settings_.map_file.c_str(),
            settings_.use_route ? ("route " + settings_.route_file).c_str() : "no route (/cmd_vel)",
@@ -208,16 +199,11 @@ void Simulator::PublishTick() {
                       static_cast<long>(reported_collisions_));
   }
   if (s.odom_due()) {
-    nav_msgs::Odometry odom;
-    odom.header.stamp = stamp;
-    odom.header.frame_id = settings_.odom_frame;
-    odom.child_frame_id = settings_.base_frame;
-    odom.pose.pose = ToPoseMsg(s.odom_pose());
-    odom.twist.twist.linear.x = s.odom_speed();
-    odom.twist.twist.angular.z = s.odom_yaw_rate();
+    const nav_msgs::Odometry odom =
+        OdometryMessage(s, stamp, settings_.odom_frame, settings_.base_frame);
     if (settings_.publish_odom_tf) {
       tf_broadcaster_.sendTransform(
-          Transform(stamp, settings_.odom_frame, settings_.base_frame, s.odom_pose()));
+          TransformMessage(stamp, settings_.odom_frame, settings_.base_frame, s.odom_pose()));
     }
     odom_pub_.publish(odom);
   }
@@ -231,22 +217,10 @@ void Simulator::PublishTick() {
     truth.twist.twist.angular.z = s.true_yaw_rate();
     truth_pub_.publish(truth);
     tf_broadcaster_.sendTransform(
-        Transform(stamp, settings_.map_frame, settings_.ground_truth_frame, s.truth()));
+        TransformMessage(stamp, settings_.map_frame, settings_.ground_truth_frame, s.truth()));
   }
   if (s.scan_due()) {
-    const sim::LidarSimOptions& l = settings_.sim.lidar;
-    sensor_msgs::LaserScan scan;
-    scan.header.stamp = stamp;
-    scan.header.frame_id = settings_.laser_frame;
-    scan.angle_min = static_cast<float>(l.angle_min());
-    scan.angle_increment = static_cast<float>(l.angle_increment());
-    scan.angle_max = static_cast<float>(l.angle_min() + (l.beams - 1) * l.angle_increment());
-    scan.time_increment = 0.0f;  // every beam is cast from the pose at the stamp
-    scan.scan_time = 1.0f / settings_.sim.scan_rate;
-    scan.range_min = static_cast<float>(l.range_min);
-    scan.range_max = static_cast<float>(l.range_max);
-    scan.ranges = s.scan();
-    scan_pub_.publish(scan);
+    scan_pub_.publish(ScanMessage(s, stamp, settings_.laser_frame));
   }
   if (settings_.send_initial_pose && !initial_pose_sent_ &&
       s.time() >= settings_.initial_pose_delay) {
