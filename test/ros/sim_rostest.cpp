@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "racecar_mcl/core/pose2.h"
+#include "racecar_mcl/sim/metrics.h"
 #include "racecar_mcl/sim/pose_error.h"
 #include "rostest_util.h"
 
@@ -37,21 +38,12 @@ namespace {
 using rostest_util::FromMsg;
 using rostest_util::WaitFor;
 
-// Convergence as scripts/mcl_report.py defines it: position and heading errors below these for
-// kHold s in a row.
+// Convergence as scripts/mcl_report.py (and sim::ComputeMetrics) defines it: position and
+// heading errors below these for kHold s in a row.
 constexpr double kConvergedXy = 0.10;     // [m]
 constexpr double kConvergedYaw = 0.05;    // [rad]
 constexpr double kHold = 1.0;             // [s]
 constexpr double kStartupTimeout = 60.0;  // [s] wall: nodes up, map loaded (generous)
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos));
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
-}
 
 struct ErrorSample {
   double stamp;
@@ -136,31 +128,21 @@ TEST(SimLocalize, ConvergesAndTracks) {
   }
   EXPECT_GE(checked, static_cast<int>(errors.size() * 9 / 10));
 
-  // Convergence: the first error of a kHold-long run of good ones.
-  double converged_at = std::nan("");
-  for (size_t i = 0; i < errors.size() && std::isnan(converged_at); ++i) {
-    bool good = true;
-    size_t j = i;
-    for (; j < errors.size() && errors[j].stamp <= errors[i].stamp + kHold; ++j) {
-      if (errors[j].error.distance >= kConvergedXy ||
-          std::abs(errors[j].error.theta) >= kConvergedYaw) {
-        good = false;
-        break;
-      }
-    }
-    if (good && errors.back().stamp >= errors[i].stamp + kHold) converged_at = errors[i].stamp;
-  }
-  ASSERT_FALSE(std::isnan(converged_at)) << "never converged";
-  const double converge_s = converged_at - t0;
-  std::vector<double> after;
-  double sum_sq = 0.0, max_xy = 0.0;
+  // Convergence and the error figures, with the report's definitions (sim::ComputeMetrics):
+  // the first error of a kHold-long run of good ones, statistics from there on.
+  std::vector<sim::ErrorSample> samples;
   for (const ErrorSample& e : errors) {
-    if (e.stamp < converged_at) continue;
-    after.push_back(e.error.distance);
-    sum_sq += e.error.distance * e.error.distance;
-    max_xy = std::max(max_xy, e.error.distance);
+    samples.push_back(
+        sim::ErrorSample{e.stamp - t0, e.error.distance, e.error.theta, std::nan("")});
   }
-  const double p95 = Quantile(after, 0.95), rmse = std::sqrt(sum_sq / after.size());
+  sim::MetricsOptions mo;
+  mo.converge_xy = kConvergedXy;
+  mo.converge_yaw = kConvergedYaw;
+  mo.converge_hold = kHold;
+  const sim::Metrics m = sim::ComputeMetrics(samples, mo);
+  ASSERT_TRUE(m.converged) << "never converged";
+  const double converge_s = m.converge_s, rmse = m.rmse_xy_m, p95 = m.p95_xy_m;
+  const double max_xy = m.max_xy_m;
   std::printf("[metrics] converge_s %.3f rmse_xy_m %.4f p95_xy_m %.4f max_xy_m %.4f errors %zu\n",
               converge_s, rmse, p95, max_xy, errors.size());
   RecordProperty("p95_xy_mm", static_cast<int>(std::lround(p95 * 1000)));
