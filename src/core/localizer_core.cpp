@@ -158,11 +158,7 @@ bool LocalizerCore::Apply(const PreparedOptions& prepared) {
 void LocalizerCore::SetMap(std::shared_ptr<const MapBundle> map) {
   if (!map || !map->grid || !map->caster) return;
   map_ = std::move(map);
-  free_cells_.clear();
-  const OccupancyGrid& grid = *map_->grid;
-  for (int64_t k = 0; k < grid.cell_count(); ++k) {
-    if (grid.states()[k] == CellState::kFree) free_cells_.push_back(k);
-  }
+  free_cells_ = map_->grid->Indices(CellState::kFree);
   if (has_pending_pose_) {
     has_pending_pose_ = false;
     std::string why;

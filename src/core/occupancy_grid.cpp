@@ -134,6 +134,15 @@ int64_t OccupancyGrid::Count(CellState s) const {
   return std::count(states_.begin(), states_.end(), s);
 }
 
+std::vector<int64_t> OccupancyGrid::Indices(CellState s) const {
+  std::vector<int64_t> out;
+  out.reserve(static_cast<size_t>(Count(s)));
+  for (int64_t k = 0; k < cell_count(); ++k) {
+    if (states_[k] == s) out.push_back(k);
+  }
+  return out;
+}
+
 void OccupancyGrid::WorldToGrid(double wx, double wy, double* gx, double* gy) const {
   const double dx = wx - origin_.x;
   const double dy = wy - origin_.y;

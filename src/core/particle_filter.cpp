@@ -91,26 +91,11 @@ PoseEstimate ParticleFilter::Estimate() const {
       all.covariance(2, 2) < kSpreadAngle * kSpreadAngle) {
     return all;
   }
-  // Heaviest cell (open addressing as in OccupiedBins), then its weighted mean.
-  size_t cap = 16;
-  while (cap < 2 * static_cast<size_t>(size())) cap <<= 1;
-  bin_keys_.assign(cap, 0);
-  bin_weights_.assign(cap, 0.0);
-  const auto bin = [](double v) {
-    return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
-  };
-  auto key_of = [&](int64_t i) {
-    return (bin(particles_(0, i) / kCell) << 42 | bin(particles_(1, i) / kCell) << 21 |
-            bin((particles_(2, i) + kPi) / kCellAngle)) +
-           1;
-  };
-  for (int64_t i = 0; i < size(); ++i) {
-    const uint64_t key = key_of(i);
-    size_t slot = static_cast<size_t>(Mix64(key)) & (cap - 1);
-    while (bin_keys_[slot] != 0 && bin_keys_[slot] != key) slot = (slot + 1) & (cap - 1);
-    bin_keys_[slot] = key;
-    bin_weights_[slot] += weights_[i];
-  }
+  // The particles' weights summed per cell, then the heaviest cells' weighted means.
+  const double inv_xy = 1.0 / kCell, inv_theta = 1.0 / kCellAngle;
+  HashCells(inv_xy, inv_theta, /*weigh=*/true);
+  const size_t cap = bin_keys_.size();
+  auto key_of = [&](int64_t i) { return CellKey(i, inv_xy, inv_theta); };
   // The few heaviest cells (a place on a cell corner is split among up to eight of them);
   // of the places around their means, the heaviest wins.
   constexpr int kCandidates = 8;
@@ -199,30 +184,39 @@ double ParticleFilter::PositionSpread() const {
   return std::sqrt(v / static_cast<double>(n));
 }
 
-int64_t ParticleFilter::OccupiedBins() const {
-  // Open addressing over a power-of-two table at least twice the particle count: one pass, no
-  // sort; the table is reused (it grows only with the count).
-  size_t cap = 16;
-  while (cap < 2 * static_cast<size_t>(size())) cap <<= 1;
-  bin_keys_.assign(cap, 0);  // 0: empty slot (keys are stored + 1)
-  const double sxy = 1.0 / options_.kld_bin_xy, st = 1.0 / options_.kld_bin_theta;
-  // 21 bits per coordinate: +-1 M bins, i.e. +-500 km at 0.5 m.
+uint64_t ParticleFilter::CellKey(int64_t i, double inv_xy, double inv_theta) const {
+  // 21 bits per coordinate: +-1 M cells, i.e. +-500 km at 0.5 m.
   const auto bin = [](double v) {
     return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
   };
+  return (bin(particles_(0, i) * inv_xy) << 42 | bin(particles_(1, i) * inv_xy) << 21 |
+          bin((particles_(2, i) + kPi) * inv_theta)) +
+         1;
+}
+
+int64_t ParticleFilter::HashCells(double inv_xy, double inv_theta, bool weigh) const {
+  // Open addressing over a power-of-two table at least twice the particle count: one pass, no
+  // sort; the tables are reused (they grow only with the count).
+  size_t cap = 16;
+  while (cap < 2 * static_cast<size_t>(size())) cap <<= 1;
+  bin_keys_.assign(cap, 0);  // 0: empty slot (keys are never 0)
+  if (weigh) bin_weights_.assign(cap, 0.0);
   int64_t occupied = 0;
   for (int64_t i = 0; i < size(); ++i) {
-    const uint64_t key = (bin(particles_(0, i) * sxy) << 42 | bin(particles_(1, i) * sxy) << 21 |
-                          bin((particles_(2, i) + kPi) * st)) +
-                         1;
+    const uint64_t key = CellKey(i, inv_xy, inv_theta);
     size_t slot = static_cast<size_t>(Mix64(key)) & (cap - 1);
     while (bin_keys_[slot] != 0 && bin_keys_[slot] != key) slot = (slot + 1) & (cap - 1);
     if (bin_keys_[slot] == 0) {
       bin_keys_[slot] = key;
       ++occupied;
     }
+    if (weigh) bin_weights_[slot] += weights_[i];
   }
   return occupied;
+}
+
+int64_t ParticleFilter::OccupiedBins() const {
+  return HashCells(1.0 / options_.kld_bin_xy, 1.0 / options_.kld_bin_theta, /*weigh=*/false);
 }
 
 void ParticleFilter::SetUniformWeights() {
@@ -255,11 +249,7 @@ void ParticleFilter::InitGaussian(const Pose2& mean, const Eigen::Matrix3d& cov)
 }
 
 void ParticleFilter::InitUniform(const OccupancyGrid& grid) {
-  std::vector<int64_t> free;
-  free.reserve(static_cast<size_t>(grid.Count(CellState::kFree)));
-  for (int64_t k = 0; k < grid.cell_count(); ++k) {
-    if (grid.states()[k] == CellState::kFree) free.push_back(k);
-  }
+  const std::vector<int64_t> free = grid.Indices(CellState::kFree);
   if (free.empty()) throw std::invalid_argument("InitUniform: the map has no free cell");
   if (options_.adaptive()) Resize(options_.max_particles);
   Rng rng = Rng::ForStream(options_.seed, kInit, ++initialisations_);

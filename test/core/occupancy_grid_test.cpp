@@ -192,6 +192,9 @@ TEST(OccupancyGridTest, ClassifiesValuesAgainstThresholds) {
   EXPECT_EQ(g.Count(CellState::kFree), 2);
   EXPECT_EQ(g.Count(CellState::kOccupied), 2);
   EXPECT_EQ(g.Count(CellState::kUnknown), 4);
+  EXPECT_EQ(g.Indices(CellState::kFree), (std::vector<int64_t>{1, 2}));
+  EXPECT_EQ(g.Indices(CellState::kOccupied), (std::vector<int64_t>{6, 7}));
+  EXPECT_EQ(g.Indices(CellState::kUnknown), (std::vector<int64_t>{0, 3, 4, 5}));
 }
 
 TEST(OccupancyGridTest, ClassifiesWithCustomThresholds) {

@@ -77,6 +77,8 @@ class OccupancyGrid {
   const std::vector<int8_t>& values() const { return values_; }
   /// Number of cells in a state.
   int64_t Count(CellState s) const;
+  /// Linear indices (Index(i, j)) of the cells in a state, ascending.
+  std::vector<int64_t> Indices(CellState s) const;
 
   /// World point [m] -> continuous grid coordinates [cells].
   void WorldToGrid(double wx, double wy, double* gx, double* gy) const;

@@ -131,6 +131,11 @@ class ParticleFilter {
 
  private:
   void SetUniformWeights();
+  /// Key (never 0) of particle i's cell of 1 / inv_xy m x 1 / inv_xy m x 1 / inv_theta rad.
+  uint64_t CellKey(int64_t i, double inv_xy, double inv_theta) const;
+  /// The cells occupied by the particles, as an open-addressing table in bin_keys_ (0: empty),
+  /// with the weights summed per cell into bin_weights_ when `weigh`. Returns the cell count.
+  int64_t HashCells(double inv_xy, double inv_theta, bool weigh) const;
   /// Changes the particle count (reallocates the particle-sized buffers; contents undefined).
   void Resize(int64_t n);
   static double LogSumExp(const Eigen::VectorXd& v);
