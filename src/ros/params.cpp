@@ -54,6 +54,15 @@ void LoadParameters(const ros::NodeHandle& pnh, LocalizerOptions* core, RosSetti
   LoadParameters(NodeHandleParams(pnh), core, r);
 }
 
+void LoadToolParameters(const std::string& file, const std::string& command_line,
+                        const std::string& overrides, LocalizerOptions* core, RosSettings* ros) {
+  const YamlParams base =
+      file.empty() ? YamlParams::FromText("", "the defaults") : YamlParams(file);
+  const YamlParams command = YamlParams::FromText(command_line, "the command line");
+  const YamlParams set = YamlParams::FromText(overrides, "--set");
+  LoadParameters(LayeredParams(set, LayeredParams(command, base)), core, ros);
+}
+
 void LoadParameters(const ParamSource& pnh, LocalizerOptions* core, RosSettings* r) {
   Read(pnh, "map_frame", &r->map_frame);
   Read(pnh, "odom_frame", &r->odom_frame);

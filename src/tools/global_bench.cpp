@@ -25,7 +25,6 @@
 #include "bench_util.h"
 #include "racecar_mcl/core/localizer_core.h"
 #include "racecar_mcl/core/map_loader.h"
-#include "racecar_mcl/ros/param_read.h"
 #include "racecar_mcl/ros/params.h"
 #include "racecar_mcl/sim/metrics.h"
 #include "racecar_mcl/sim/pose_error.h"
@@ -120,20 +119,15 @@ double Median(std::vector<double> v) { return sim::Percentile(std::move(v), 50.0
 
 int Main(int argc, char** argv) {
   const bench::Flags flags(argc, argv);
-  flags.Check({"map", "params", "runs", "kidnap-runs", "global-particles", "particles", "seconds",
-               "tracking-seconds", "threads", "out", "set"});
+  flags.Check({"map", "params", "runs", "kidnap-runs", "seconds", "tracking-seconds", "threads",
+               "out", "set"});
   const std::string map = flags.Get("map", "maps/basement.yaml");
   Setup setup;
-  const ros_glue::YamlParams file = flags.Has("params")
-                                        ? ros_glue::YamlParams(flags.Get("params", ""))
-                                        : ros_glue::YamlParams::FromText("", "defaults");
-  const ros_glue::YamlParams top = ros_glue::YamlParams::FromText(
-      "map_file: \"" + map + "\"\nthreads: " + std::to_string(flags.GetInt("threads", 0)),
-      "the command line");
-  const ros_glue::YamlParams set = ros_glue::YamlParams::FromText(flags.Get("set", ""), "--set");
   ros_glue::RosSettings ros;
-  const ros_glue::LayeredParams lower(top, file);
-  ros_glue::LoadParameters(ros_glue::LayeredParams(set, lower), &setup.options, &ros);
+  ros_glue::LoadToolParameters(
+      flags.Get("params", ""),
+      "map_file: \"" + map + "\"\nthreads: " + std::to_string(flags.GetInt("threads", 0)),
+      flags.Get("set", ""), &setup.options, &ros);
   setup.grid = std::make_shared<const OccupancyGrid>(LoadMap(map));
   setup.route = sim::LoadRoute(sim::RouteFileFor(map));
   setup.bundle = BuildMapBundle(setup.grid, setup.options);

@@ -28,7 +28,6 @@
 
 #include "bench_util.h"
 #include "racecar_mcl/ros/bag_replay.h"
-#include "racecar_mcl/ros/param_read.h"
 #include "racecar_mcl/ros/params.h"
 #include "racecar_mcl/sim/metrics.h"
 #include "racecar_mcl/sim/pose_error.h"
@@ -76,15 +75,9 @@ int Run(int argc, char** argv) {
   // Parameters: --set over the command line's map/odometry choices over the file.
   std::string cli = "map_file: \"" + flags.Get("map", "") + "\"\nmap_source: file\n";
   if (flags.Has("odom-source")) cli += "odom_source: " + flags.Get("odom-source", "") + "\n";
-  const ros_glue::YamlParams file = flags.Has("params")
-                                        ? ros_glue::YamlParams(flags.Get("params", ""))
-                                        : ros_glue::YamlParams::FromText("", "the defaults");
-  const ros_glue::YamlParams set = ros_glue::YamlParams::FromText(flags.Get("set", ""), "--set");
-  const ros_glue::YamlParams command = ros_glue::YamlParams::FromText(cli, "the command line");
-  const ros_glue::LayeredParams lower(command, file);
   LocalizerOptions core;
   ros_glue::RosSettings ros;
-  ros_glue::LoadParameters(ros_glue::LayeredParams(set, lower), &core, &ros);
+  ros_glue::LoadToolParameters(flags.Get("params", ""), cli, flags.Get("set", ""), &core, &ros);
 
   ros_glue::ReplayOptions o;
   o.bag = flags.Get("bag", "");

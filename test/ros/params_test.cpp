@@ -86,3 +86,29 @@ TEST(YamlParams, FollowsYamlTypes) {
 }  // namespace
 }  // namespace ros_glue
 }  // namespace racecar_mcl
+
+namespace racecar_mcl {
+namespace ros_glue {
+namespace {
+
+// The offline tools' layering: --set over the command line over the file.
+TEST(Params, ToolParametersLayerSetOverCommandLineOverFile) {
+  LocalizerOptions core;
+  RosSettings ros;
+  LoadToolParameters(std::string(MCL_SOURCE_DIR) + "/cfg/sim.yaml",
+                     "map_file: /m.yaml\nparticles: 2000\nodom_source: topic", "{particles: 1000}",
+                     &core, &ros);
+  EXPECT_EQ(core.filter.particles, 1000);     // --set
+  EXPECT_EQ(ros.odom_source, "topic");        // the command line over the file's tf
+  EXPECT_DOUBLE_EQ(core.motion.alpha1, 0.1);  // the file
+  LoadToolParameters("", "map_file: /m.yaml", "", &core, &ros);  // no file: the defaults
+  EXPECT_EQ(ros.map_file, "/m.yaml");
+  EXPECT_THROW(LoadToolParameters("/nonexistent.yaml", "map_file: /m.yaml", "", &core, &ros),
+               std::runtime_error);
+  EXPECT_THROW(LoadToolParameters("", "map_file: /m.yaml", "{particles: [", &core, &ros),
+               std::runtime_error);
+}
+
+}  // namespace
+}  // namespace ros_glue
+}  // namespace racecar_mcl

@@ -64,6 +64,13 @@ void LoadParameters(const ros::NodeHandle& pnh, LocalizerOptions* core, RosSetti
 /// The same from any source: mcl_replay reads the cfg/*.yaml files with YamlParams.
 void LoadParameters(const ParamSource& params, LocalizerOptions* core, RosSettings* ros);
 
+/// What the offline tools (mcl_replay, global_bench) load: the rosparam yaml `file` (empty:
+/// the defaults), under `command_line` (yaml text a tool builds from its flags), under
+/// `overrides` (the user's --set yaml mapping). Throws like LoadParameters, and
+/// std::runtime_error for yaml that cannot be read.
+void LoadToolParameters(const std::string& file, const std::string& command_line,
+                        const std::string& overrides, LocalizerOptions* core, RosSettings* ros);
+
 /// The dynamic_reconfigure values (cfg/MCL.cfg) over `core`. The four mixture weights are
 /// normalised to sum 1 (a slider cannot keep them summing to 1). Throws std::invalid_argument
 /// when the result is invalid.
