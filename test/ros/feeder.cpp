@@ -32,6 +32,8 @@
 #include "feeder_core.h"
 #include "racecar_mcl/core/map_loader.h"
 #include "racecar_mcl/core/random.h"
+#include "racecar_mcl/ros/conversions.h"
+#include "racecar_mcl/ros/sim_messages.h"
 #include "racecar_mcl/sim/lidar_sim.h"
 
 namespace racecar_mcl {
@@ -40,23 +42,8 @@ namespace {
 
 constexpr double kMinClearance = 0.4;  // [m] the loop must stay this far from anything not free
 
-geometry_msgs::Quaternion Yaw(double theta) {
-  const YawQuaternion q = QuaternionFromYaw(theta);
-  geometry_msgs::Quaternion m;
-  m.x = q.x;
-  m.y = q.y;
-  m.z = q.z;
-  m.w = q.w;
-  return m;
-}
-
-geometry_msgs::Pose PoseMsg(const Pose2& p) {
-  geometry_msgs::Pose m;
-  m.position.x = p.x;
-  m.position.y = p.y;
-  m.orientation = Yaw(p.theta);
-  return m;
-}
+using ros_glue::ToPoseMsg;
+using ros_glue::TransformMessage;
 
 class Feeder {
  public:
@@ -108,13 +95,8 @@ class Feeder {
     initial_pose_pub_ =
         nh_.advertise<geometry_msgs::PoseWithCovarianceStamped>("initialpose", 1, /*latch=*/true);
 
-    geometry_msgs::TransformStamped laser;
-    laser.header.stamp = ros::Time::now();
-    laser.header.frame_id = "base_link";
-    laser.child_frame_id = "laser";
-    laser.transform.translation.x = laser_x_;
-    laser.transform.rotation.w = 1.0;
-    static_broadcaster_.sendTransform(laser);
+    static_broadcaster_.sendTransform(
+        TransformMessage(ros::Time::now(), "base_link", "laser", Pose2{laser_x_, 0.0, 0.0}));
     ROS_INFO(
         "test_feeder: %s, loop of %.2f m at %.2f m/s (clearance >= %.2f m), scans %.0f Hz, "
         "odometry %.0f Hz%s",
@@ -161,22 +143,16 @@ class Feeder {
     odom.header.stamp = stamp;
     odom.header.frame_id = "odom";
     odom.child_frame_id = "base_link";
-    odom.pose.pose = PoseMsg(in_odom);
+    odom.pose.pose = ToPoseMsg(in_odom);
     odom.twist.twist.linear.x = loop_->options().speed;
     odom.twist.twist.angular.z = loop_->YawRate(t);
     odom_pub_.publish(odom);
     if (publish_odom_tf_) {
-      geometry_msgs::TransformStamped tf;
-      tf.header = odom.header;
-      tf.child_frame_id = odom.child_frame_id;
-      tf.transform.translation.x = in_odom.x;
-      tf.transform.translation.y = in_odom.y;
-      tf.transform.rotation = odom.pose.pose.orientation;
-      broadcaster_.sendTransform(tf);
+      broadcaster_.sendTransform(TransformMessage(stamp, "odom", "base_link", in_odom));
     }
     nav_msgs::Odometry gt = odom;
     gt.header.frame_id = "map";
-    gt.pose.pose = PoseMsg(truth);
+    gt.pose.pose = ToPoseMsg(truth);
     truth_pub_.publish(gt);
   }
 
@@ -203,7 +179,7 @@ class Feeder {
     geometry_msgs::PoseWithCovarianceStamped msg;
     msg.header.stamp = stamp;
     msg.header.frame_id = "map";
-    msg.pose.pose = PoseMsg(OffsetInitialPose(loop_->At(t)));
+    msg.pose.pose = ToPoseMsg(OffsetInitialPose(loop_->At(t)));
     msg.pose.covariance[0] = kInitialVariance[0];
     msg.pose.covariance[7] = kInitialVariance[1];
     msg.pose.covariance[35] = kInitialVariance[2];
