@@ -25,7 +25,7 @@ struct SimulatorSettings {
   /// otherwise the wall clock at start-up.
   double start_time = 1.0;
   bool start_time_set = false;
-  double duration = 0.0;      ///< [s] of sim time, then stop stepping; 0: run forever
+  double duration = 0.0;  ///< [s] of sim time, then stop stepping; 0: run forever
   /// Latched std_msgs/Bool topics (the localizer's and the evaluator's ~ready) that must all
   /// read true before the first step: no scan is lost to a localizer still building its map.
   std::vector<std::string> wait_for;
