@@ -196,15 +196,22 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(global_rostest racecar_mcl_sim ${catkin_LIBRARIES} GTest::GTest)
   target_compile_definitions(global_rostest PRIVATE MCL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   add_dependencies(global_rostest ${PROJECT_NAME}_generate_messages_cpp)
+  add_executable(bad_input_rostest test/ros/bad_input_rostest.cpp)
+  target_include_directories(bad_input_rostest PRIVATE ${catkin_INCLUDE_DIRS}
+    ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
+  target_link_libraries(bad_input_rostest racecar_mcl_ros ${catkin_LIBRARIES} GTest::GTest)
+  add_dependencies(bad_input_rostest ${PROJECT_NAME}_generate_messages_cpp)
   add_executable(sim_rostest test/ros/sim_rostest.cpp)
   target_include_directories(sim_rostest PRIVATE ${catkin_INCLUDE_DIRS}
     ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_INCLUDE_DESTINATION})
   target_link_libraries(sim_rostest racecar_mcl_sim ${catkin_LIBRARIES} GTest::GTest)
   add_dependencies(sim_rostest ${PROJECT_NAME}_generate_messages_cpp)
-  install(TARGETS test_feeder localizer_rostest sim_rostest global_rostest
+  install(TARGETS test_feeder localizer_rostest sim_rostest global_rostest bad_input_rostest
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   set(ROS_TESTS localizer localizer_map_to_base topics_hz car_launch
-    sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism sim_global)
+    sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism sim_global
+    bad_input)
+  install(FILES test/ros/bad_input.yaml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
   foreach(name ${ROS_TESTS})
     install(FILES test/ros/${name}.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
     add_test(NAME ros.${name}

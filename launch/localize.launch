@@ -9,6 +9,10 @@
        doc="map_server yaml of the map to localize in" />
   <arg name="params" default="$(find racecar_mcl)/cfg/sim.yaml"
        doc="rosparam yaml loaded into the localizer's private namespace (cfg/sim.yaml, cfg/car.yaml)" />
+  <arg name="map_source" default="file"
+       doc="file (load `map`) or topic (a latched nav_msgs/OccupancyGrid on /map, e.g. map_server)" />
+  <arg name="overrides" default=""
+       doc="another rosparam yaml loaded after `params` (its values win); empty: none" />
   <arg name="scan_topic" default="/scan" doc="sensor_msgs/LaserScan in" />
   <arg name="odom_topic" default="/odom" doc="nav_msgs/Odometry in (used when ~odom_source is topic)" />
   <arg name="particles" default="4000" doc="number of particles (overrides the params file)" />
@@ -38,8 +42,9 @@
   <node pkg="$(arg node_pkg)" type="$(arg node_type)" name="particle_filter"
         args="$(arg node_args)" output="$(arg output)">
     <rosparam command="load" file="$(arg params)" />
-    <!-- After the params file, so these win. -->
-    <param name="map_source" value="file" />
+    <rosparam if="$(eval arg('overrides') != '')" command="load" file="$(arg overrides)" />
+    <!-- After the params files, so these win. -->
+    <param name="map_source" value="$(arg map_source)" />
     <param name="map_file" value="$(arg map)" />
     <param name="particles" value="$(arg particles)" />
     <param name="tf_mode" value="$(arg tf_mode)" />

@@ -13,6 +13,13 @@
   <arg name="particles" default="4000" doc="localizer particles" />
   <arg name="localizer_params" default="$(find racecar_mcl)/cfg/sim.yaml"
        doc="rosparam yaml for the localizer" />
+  <arg name="localizer_overrides" default=""
+       doc="another rosparam yaml for the localizer, loaded after localizer_params" />
+  <arg name="localizer_scan_topic" default="/scan"
+       doc="the localizer's scan input (rostests put a relay between the simulator and it)" />
+  <arg name="localizer_odom_topic" default="/odom" doc="the localizer's odometry input" />
+  <arg name="map_source" default="file"
+       doc="the localizer's map: file (the same yaml) or topic (/map, published by someone else)" />
   <arg name="evaluate" default="true" doc="run the evaluator (PoseError on /sim/pose_error)" />
   <arg name="csv" default="" doc="evaluator CSV file (empty: none)" />
   <arg name="duration" default="0"
@@ -46,6 +53,10 @@
   <include file="$(find racecar_mcl)/launch/localize.launch">
     <arg name="map" value="$(arg map)" />
     <arg name="params" value="$(arg localizer_params)" />
+    <arg name="overrides" value="$(arg localizer_overrides)" />
+    <arg name="map_source" value="$(arg map_source)" />
+    <arg name="scan_topic" value="$(arg localizer_scan_topic)" />
+    <arg name="odom_topic" value="$(arg localizer_odom_topic)" />
     <arg name="particles" value="$(arg particles)" />
     <arg name="start_manager" value="false" />
     <arg name="manager" value="mcl_manager" />

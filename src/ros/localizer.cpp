@@ -62,11 +62,14 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
 
   worker_ = std::thread([this] { WorkerLoop(); });
 
+  // A few messages of queue: OnScan only swaps the scan into the worker's mailbox, which counts
+  // what it supersedes; roscpp's own queue would drop without a trace.
   scan_sub_ =
-      nh_.subscribe("scan", 1, &Localizer::OnScan, this, ros::TransportHints().tcpNoDelay());
+      nh_.subscribe("scan", 5, &Localizer::OnScan, this, ros::TransportHints().tcpNoDelay());
   odom_sub_ =
       nh_.subscribe("odom", 50, &Localizer::OnOdometry, this, ros::TransportHints().tcpNoDelay());
   initial_pose_sub_ = nh_.subscribe("initialpose", 2, &Localizer::OnInitialPose, this);
+  tf_static_sub_ = nh_.subscribe("/tf_static", 10, &Localizer::OnTfStatic, this);
   // RViz's "Publish Point" re-spreads the particles over the map (the MIT filter's convention).
   clicked_point_sub_ = nh_.subscribe<geometry_msgs::PointStamped>(
       "clicked_point", 2, [this](const geometry_msgs::PointStamped::ConstPtr&) {
@@ -145,10 +148,20 @@ void Localizer::OnOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   {
     std::lock_guard<std::mutex> lock(odom_mutex_);
     const double t = msg->header.stamp.toSec();
-    if (!odom_buffer_.empty() && t < odom_buffer_.newest()) {
-      odom_buffer_.Clear();  // time went backwards (bag loop, simulator reset)
+    if (!odom_buffer_.empty() && t <= odom_buffer_.newest()) {
+      if (t < odom_buffer_.newest() - kTimeJumpBack) {
+        odom_buffer_.Clear();  // time went backwards (bag loop, simulator reset): start over
+      } else {
+        // A repeated or slightly older stamp: a duplicate or reordered message, not a reset.
+        ++counters_.odom_out_of_order;
+        ROS_WARN_THROTTLE(5.0,
+                          "racecar_mcl: odometry with a repeated or older stamp dropped "
+                          "(%.3f s behind the newest)",
+                          odom_buffer_.newest() - t);
+        return;
+      }
     }
-    odom_buffer_.Insert(t, odom);  // a repeated stamp keeps the first message
+    odom_buffer_.Insert(t, odom);
   }
   // Between scans, advance the published pose with odometry: map->odom (last update) * odom.
   // Only when this topic is the odometry the filter uses (with ~odom_source tf it may be another
@@ -283,6 +296,19 @@ void Localizer::OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
   }
 }
 
+void Localizer::OnTfStatic(const tf2_msgs::TFMessage::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(static_mutex_);
+  for (const auto& t : msg->transforms) static_transforms_[t.child_frame_id] = t;
+}
+
+size_t Localizer::RestoreStaticTransforms() {
+  std::lock_guard<std::mutex> lock(static_mutex_);
+  for (const auto& kv : static_transforms_) {
+    tf_buffer_.setTransform(kv.second, "racecar_mcl (kept /tf_static)", /*is_static=*/true);
+  }
+  return static_transforms_.size();
+}
+
 void Localizer::BuildAndHandOver(std::shared_ptr<const OccupancyGrid> grid,
                                  const LocalizerOptions& options, const std::string& source) {
   try {
@@ -366,6 +392,7 @@ void Localizer::ApplyPending() {
   }
   if (map) {
     core_->SetMap(map);
+    ++counters_.maps_installed;
     PublishReady(true);
     if (settings_.global_localization_at_start && !core_->initialized() && !has_pose) {
       ROS_INFO("racecar_mcl: no initial pose: global localization over the map");
@@ -431,6 +458,7 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
     ROS_WARN("racecar_mcl: time jumped back by %.2f s: clearing tf and odometry history",
              (last_scan_stamp_ - stamp).toSec());
     tf_buffer_.clear();
+    RestoreStaticTransforms();
     {
       std::lock_guard<std::mutex> lock(odom_mutex_);
       odom_buffer_.Clear();
@@ -449,6 +477,12 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
   // The laser's pose on the car, per scan (it may move or be re-calibrated).
   geometry_msgs::TransformStamped laser;
   try {
+    // tf2_ros's listener clears the buffer itself when ROS time jumps back, static transforms
+    // included: put those back before concluding that the laser's transform is missing.
+    if (!tf_buffer_.canTransform(settings_.base_frame, scan->header.frame_id, ros::Time(0)) &&
+        RestoreStaticTransforms() > 0) {
+      ROS_INFO_THROTTLE(5.0, "racecar_mcl: static transforms restored after a tf buffer clear");
+    }
     laser = tf_buffer_.lookupTransform(settings_.base_frame, scan->header.frame_id, stamp,
                                        ros::Duration(settings_.tf_timeout));
   } catch (const tf2::TransformException& e) {
@@ -711,7 +745,9 @@ void Localizer::OnDiagnosticsTimer(const ros::TimerEvent&) {
   add("tf_failures", counters_.tf_failures);
   add("odometry_missing", counters_.odometry_missing);
   add("odometry_messages_rejected", counters_.odom_messages_rejected);
+  add("odometry_out_of_order", counters_.odom_out_of_order);
   add("initial_poses_rejected", counters_.initial_poses_rejected);
+  add("maps_installed", counters_.maps_installed);
   add("maps_rejected", counters_.maps_rejected);
   add("time_jumps", counters_.time_jumps);
   add("nan_outputs_suppressed", counters_.nan_outputs);
