@@ -69,7 +69,6 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
   odom_sub_ =
       nh_.subscribe("odom", 50, &Localizer::OnOdometry, this, ros::TransportHints().tcpNoDelay());
   initial_pose_sub_ = nh_.subscribe("initialpose", 2, &Localizer::OnInitialPose, this);
-  tf_static_sub_ = nh_.subscribe("/tf_static", 10, &Localizer::OnTfStatic, this);
   // RViz's "Publish Point" re-spreads the particles over the map (the MIT filter's convention).
   clicked_point_sub_ = nh_.subscribe<geometry_msgs::PointStamped>(
       "clicked_point", 2, [this](const geometry_msgs::PointStamped::ConstPtr&) {
@@ -296,19 +295,6 @@ void Localizer::OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
   }
 }
 
-void Localizer::OnTfStatic(const tf2_msgs::TFMessage::ConstPtr& msg) {
-  std::lock_guard<std::mutex> lock(static_mutex_);
-  for (const auto& t : msg->transforms) static_transforms_[t.child_frame_id] = t;
-}
-
-size_t Localizer::RestoreStaticTransforms() {
-  std::lock_guard<std::mutex> lock(static_mutex_);
-  for (const auto& kv : static_transforms_) {
-    tf_buffer_.setTransform(kv.second, "racecar_mcl (kept /tf_static)", /*is_static=*/true);
-  }
-  return static_transforms_.size();
-}
-
 void Localizer::BuildAndHandOver(std::shared_ptr<const OccupancyGrid> grid,
                                  const LocalizerOptions& options, const std::string& source) {
   try {
@@ -457,8 +443,7 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
     ++counters_.time_jumps;
     ROS_WARN("racecar_mcl: time jumped back by %.2f s: clearing tf and odometry history",
              (last_scan_stamp_ - stamp).toSec());
-    tf_buffer_.clear();
-    RestoreStaticTransforms();
+    tf_buffer_.clear();  // keeps static transforms (tf2's static caches ignore a clear)
     {
       std::lock_guard<std::mutex> lock(odom_mutex_);
       odom_buffer_.Clear();
@@ -477,12 +462,6 @@ void Localizer::Process(const sensor_msgs::LaserScan::ConstPtr& scan,
   // The laser's pose on the car, per scan (it may move or be re-calibrated).
   geometry_msgs::TransformStamped laser;
   try {
-    // tf2_ros's listener clears the buffer itself when ROS time jumps back, static transforms
-    // included: put those back before concluding that the laser's transform is missing.
-    if (!tf_buffer_.canTransform(settings_.base_frame, scan->header.frame_id, ros::Time(0)) &&
-        RestoreStaticTransforms() > 0) {
-      ROS_INFO_THROTTLE(5.0, "racecar_mcl: static transforms restored after a tf buffer clear");
-    }
     laser = tf_buffer_.lookupTransform(settings_.base_frame, scan->header.frame_id, stamp,
                                        ros::Duration(settings_.tf_timeout));
   } catch (const tf2::TransformException& e) {

@@ -19,7 +19,6 @@
 #include <ros/ros.h>
 #include <sensor_msgs/LaserScan.h>
 #include <std_srvs/Empty.h>
-#include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
@@ -27,7 +26,6 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
-#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -62,8 +60,6 @@ class Localizer {
   void OnOdometry(const nav_msgs::Odometry::ConstPtr& msg);
   void OnInitialPose(const geometry_msgs::PoseWithCovarianceStamped::ConstPtr& msg);
   void OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg);
-  /// Keeps the newest static transform per child frame, to put back after a tf buffer clear.
-  void OnTfStatic(const tf2_msgs::TFMessage::ConstPtr& msg);
   bool OnGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&);
   void OnDiagnosticsTimer(const ros::TimerEvent&);
   void OnReconfigure(MCLConfig& config, uint32_t level);
@@ -73,9 +69,6 @@ class Localizer {
   void ApplyPending();
   void Process(const sensor_msgs::LaserScan::ConstPtr& scan, const ros::WallTime& received);
   bool OdometryAt(const ros::Time& stamp, Pose2* odom_pose);
-  /// Puts the kept static transforms back into tf_buffer_ (a clear drops them, and /tf_static is
-  /// latched: it is not sent again). Returns how many.
-  size_t RestoreStaticTransforms();
   /// `result`, `update_ms` (the filter update's wall time) and the update's ESS (before
   /// resampling; NaN without a correction), resampling, lost state, injection and likelihood
   /// go into ~status and ~ess.
@@ -109,11 +102,8 @@ class Localizer {
   tf2_ros::TransformListener tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
 
-  ros::Subscriber scan_sub_, odom_sub_, initial_pose_sub_, map_sub_, clicked_point_sub_,
-      tf_static_sub_;
-  std::mutex static_mutex_;
-  std::map<std::string, geometry_msgs::TransformStamped> static_transforms_;  ///< by child frame
-  bool was_lost_ = false;                                                     // worker thread only
+  ros::Subscriber scan_sub_, odom_sub_, initial_pose_sub_, map_sub_, clicked_point_sub_;
+  bool was_lost_ = false;  // worker thread only
   ros::ServiceServer global_srv_;
   ros::Publisher pose_odom_pub_, inferred_pose_pub_, particles_pub_, fake_scan_pub_, pose_pub_,
       ess_pub_, status_pub_, ready_pub_, diagnostics_pub_, map_pub_;
