@@ -17,7 +17,7 @@ BENCH_OUT := results
 NOETIC := $(wildcard /opt/ros/noetic/setup.bash)
 ROS_ENV := $(if $(NOETIC),source /opt/ros/noetic/setup.bash &&,)
 
-.PHONY: all deps build test bench bench-global accuracy demo format clean
+.PHONY: all deps build test bench bench-global accuracy demo soak format clean
 
 all: build
 
@@ -52,6 +52,14 @@ accuracy: build
 # conditions (scripts/run_demo.sh; GUI=1 opens RViz on the runs). Results in results/demo/.
 demo: deps build
 	@$(SETUP) && GUI=$(GUI) bash scripts/run_demo.sh
+
+# Hours of simulated driving with kidnappings and map swaps through the nodelets: memory,
+# latency and survival (scripts/soak.py; SOAK_DURATION [s] of sim time at SOAK_RATE x).
+SOAK_DURATION ?= 7200
+SOAK_RATE ?= 4
+soak: build
+	@$(SETUP) && python3 scripts/soak.py --duration $(SOAK_DURATION) --rate $(SOAK_RATE) \
+	  --out $(abspath $(BENCH_OUT))/soak
 
 format:
 	clang-format -i $$(git ls-files '*.h' '*.cpp')

@@ -6,6 +6,8 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "racecar_mcl/ros/param_read.h"
 
@@ -56,6 +58,50 @@ TEST(Params, OverridesWinAndNamesTheirSource) {
   }
   const YamlParams choice = YamlParams::FromText("raycaster: fast\nmap_file: /m.yaml", "cli");
   EXPECT_THROW(LoadParameters(LayeredParams(choice, file), &core, &ros), std::invalid_argument);
+}
+
+// RELIABILITY.md's configuration cases, and their neighbours: each bad value is refused at
+// load time with an exception that names the parameter, never clamped silently.
+TEST(Params, RejectsBadValuesNamingTheParameter) {
+  const YamlParams file(kCfg + "sim.yaml");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"particles: 0", "particles"},
+      {"particles: -10", "particles"},
+      {"min_particles: 5000\nmax_particles: 1000", "particles"},
+      {"max_particles: 10", "particles"},  // below particles (4000)
+      {"max_beams: 0", "max_beams"},
+      {"max_beams: 1", "max_beams"},
+      {"resample_threshold: 0.0", "resample_threshold"},
+      {"resample_threshold: 1.5", "resample_threshold"},
+      {"resample_threshold: .nan", "resample_threshold"},
+      {"sigma_hit: 0.0", "sigma_hit"},
+      {"sigma_hit: -0.1", "sigma_hit"},
+      {"z_rand: 0.0\nz_hit: 0.82", "z_rand"},
+      {"z_hit: 0.9", "z_"},  // the four weights no longer sum to 1
+      {"max_range: 0.0", "max_range"},
+      {"squash: 0.0", "squash"},
+      {"theta_bins: 0", "theta_bins"},
+      {"kld_err: 0.0", "kld_err"},
+      {"diagnostics_period: 0.0", "diagnostics_period"},
+      {"tf_timeout: -1.0", "tf_timeout"},
+      {"transform_tolerance: .nan", "transform_tolerance"},
+      {"max_odom_jump: 0.0", "max_odom_jump"},
+      {"recovery_alpha_slow: 0.5\nrecovery_alpha_fast: 0.1", "alpha"},
+      {"tf_mode: sideways", "tf_mode"},
+      {"odom_source: gps", "odom_source"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.first);
+    const YamlParams top = YamlParams::FromText(c.first + "\nmap_file: /m.yaml", "test");
+    LocalizerOptions core;
+    RosSettings ros;
+    try {
+      LoadParameters(LayeredParams(top, file), &core, &ros);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.second), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(YamlParams, FollowsYamlTypes) {
