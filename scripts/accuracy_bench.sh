@@ -6,7 +6,8 @@
 #      reference poses with build_map.py, replayed with its drifting odometry from the first
 #      reference pose, cfg/intel.yaml, seeds 1-3; and on a 2.5 cm map);
 #   3. with ../shared/data: the CMU Wean Hall log (cmu_to_bag.py, cmu_map.py), global
-#      localization from a uniform cloud, judged by the scan agreement (no ground truth).
+#      localization (cfg/wean.yaml), judged by the scan agreement and against the estimates
+#      of a run tracking from the scan-matched start pose (no ground truth).
 # Results: $1 (results/accuracy)/<scenario>/{metrics.json,replay.jsonl,estimates.csv,...},
 # summary.jsonl and a printed table; plots of the Intel run in $1/intel_report/.
 # Needs the package built and its workspace sourced (the Makefile does both).
@@ -58,11 +59,17 @@ else
 fi
 
 if [ -f "$shared/cmu_wean/robotdata1.log" ]; then
-  python3 "$root/scripts/cmu_to_bag.py" "$shared/cmu_wean/robotdata1.log" "$work/wean.bag"
+  # --range-bias 0.17: the log's ranges are ~0.17 m longer than wean.dat's walls predict
+  # (docs/benchmarks.md, Wean). wean_track: tracking from the start pose found by scan
+  # matching (40.0, 41.4, 4.6077); its estimates are the pseudo-reference of wean_global.
+  python3 "$root/scripts/cmu_to_bag.py" "$shared/cmu_wean/robotdata1.log" "$work/wean.bag" \
+    --range-bias 0.17
   python3 "$root/scripts/cmu_map.py" "$shared/cmu_wean/wean.dat.gz" "$work/wean"
-  mkdir -p "$out/wean_global"
-  replay wean_global --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/intel.yaml" \
-    --global --set "{particles: 50000}"
+  mkdir -p "$out/wean_track" "$out/wean_global"
+  replay wean_track --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
+    --initial-pose 40.0,41.4,4.6077 --set "{particles: 4000}"
+  replay wean_global --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
+    --global --reference "$out/wean_track/estimate.tum"
 else
   echo "== skipping the Wean Hall log: $shared/cmu_wean not found (../shared absent)"
 fi

@@ -2,7 +2,7 @@
 """Converts a CMU 16-831 robot log (Wean Hall, `robotdata*.log`) to a ROS 1 bag.
 
 Usage:
-    cmu_to_bag.py IN.log OUT.bag [--laser-x 0.25] [--range-max 50.0]
+    cmu_to_bag.py IN.log OUT.bag [--laser-x 0.25] [--range-max 50.0] [--range-bias 0.0]
 
 Input records (instruct.txt), centimetres and radians, `ts` in seconds from the start of
 the run:
@@ -17,7 +17,10 @@ poses and its odometry frame is unrelated to the map):
                  than 1 cm is reported).
     /scan        sensor_msgs/LaserScan, frame `laser`, metres; angle_min = -pi/2,
                  angle_increment = pi/180 (see BEAM_INCREMENT); readings >= range_max (the
-                 SICK's 81.83 m "no return") are +inf.
+                 SICK's 81.83 m "no return") are +inf. --range-bias B subtracts B from
+                 every other reading: robotdata1.log's ranges are about 0.17 m longer than
+                 wean.dat's walls predict from the correctly tracked poses, at every
+                 distance from 0 to 8 m (an offset, not a scale; docs/benchmarks.md, Wean).
     /odom        nav_msgs/Odometry odom -> base_link, metres, twist zero: one per O record
                  and one per L record (its interpolated robot pose) at the scan's stamp, so
                  that the replay finds odometry at every scan. Records whose stamps are not
@@ -104,12 +107,13 @@ def parse_log(lines):
     return events
 
 
-def convert(events, range_max):
+def convert(events, range_max, range_bias=0.0):
     """Turns parsed events into output records (see carmen_to_bag.write_bag).
 
     Args:
         events: the output of parse_log.
         range_max: the scans' maximum range [m].
+        range_bias: subtracted from every reading below range_max [m].
 
     Returns:
         (records, stats): records in log order, stats a dict of counters, among them
@@ -139,6 +143,8 @@ def convert(events, range_max):
         elif kind == "odom":
             stats["odom_not_published"] += 1
         if kind == "scan":
+            if range_bias:
+                ranges = [r - range_bias if r < range_max else r for r in ranges]
             scan = {"stamp": stamp, "angle_min": ANGLE_MIN, "angle_increment": BEAM_INCREMENT,
                     "range_max": range_max, "ranges": ranges, "intensities": []}
             records.append({"topic": "/scan", "stamp": stamp, "scan": scan})
@@ -161,6 +167,8 @@ def main(argv=None):
                         help="laser mount ahead of the robot centre [m]")
     parser.add_argument("--range-max", type=float, default=DEFAULT_RANGE_MAX,
                         help="maximum range [m]; readings at or beyond it become +inf")
+    parser.add_argument("--range-bias", type=float, default=0.0,
+                        help="subtracted from every reading below --range-max [m]")
     args = parser.parse_args(argv)
     try:
         with carmen.open_log(args.log) as f:
@@ -168,7 +176,7 @@ def main(argv=None):
     except (OSError, LogError) as e:
         print(f"cmu_to_bag: {e}", file=sys.stderr)
         return 2
-    records, stats = convert(events, args.range_max)
+    records, stats = convert(events, args.range_max, args.range_bias)
     if stats["scans"] == 0:
         print("cmu_to_bag: no laser records in the log", file=sys.stderr)
         return 2
