@@ -619,6 +619,12 @@ TEST(BadInput, BadOdometry) {
     g->EditOdometry(edit([](nav_msgs::Odometry* o) { o->pose.pose.position.x += 5.0; }), 5);
   });
   ExpectCounted("odometry reset to zero", "odometry_jumps", 1, [] { g->ResetOdometry(); });
+  // No odometry for half a second: scans without odometry are counted, not used, then go on.
+  // (A longer gap at speed is a step beyond max_odom_jump, handled as an odometry reset.)
+  ExpectCounted("odometry missing for 0.5 s", "odometry_missing", 1, [] {
+    g->EditOdometry([](const nav_msgs::Odometry&) { return std::vector<nav_msgs::Odometry>{}; },
+                    25);
+  });
   ExpectCounted("a repeated odometry stamp", "odometry_out_of_order", 1, [] {
     g->EditOdometry([](const nav_msgs::Odometry& o) {
       return std::vector<nav_msgs::Odometry>{o, o};
