@@ -9,7 +9,8 @@
 #      localization (cfg/wean.yaml), judged by the scan agreement and against the estimates
 #      of a run tracking from the scan-matched start pose (no ground truth).
 # Results: $1 (results/accuracy)/<scenario>/{metrics.json,replay.jsonl,estimates.csv,...},
-# summary.jsonl and a printed table; plots of the Intel run in $1/intel_report/.
+# summary.jsonl and a printed table; plots of the Intel run in $1/intel_report/, the Wean scan
+# overlay in $1/wean_scans.png.
 # Needs the package built and its workspace sourced (the Makefile does both).
 set -euo pipefail
 export PATH=/usr/bin:/bin:$PATH
@@ -68,8 +69,15 @@ if [ -f "$shared/cmu_wean/robotdata1.log" ]; then
   mkdir -p "$out/wean_track" "$out/wean_global"
   replay wean_track --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
     --initial-pose 40.0,41.4,4.6077 --set "{particles: 4000}"
+  # mcl_replay takes a --reference starting with '/' for a bag topic, so the TUM file goes
+  # as a relative path.
   replay wean_global --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
-    --global --reference "$out/wean_track/estimate.tum"
+    --global --reference "$(realpath --relative-to="$PWD" "$out/wean_track/estimate.tum")"
+  # Evidence that the scans line up with the map: every 5th scan projected from wean_global's
+  # estimate, and the fraction of end points within 2 cells of a wall (docs/img/wean_scans.png).
+  python3 "$root/scripts/plot_scan_overlay.py" --bag "$work/wean.bag" --map "$work/wean.yaml" \
+    --estimate "$out/wean_global/estimate.tum" --every 5 --zoom 28,52,35,46 \
+    --out "$out/wean_scans.png" --title "Wean Hall, mcl_replay --global, cfg/wean.yaml, --range-bias 0.17"
 else
   echo "== skipping the Wean Hall log: $shared/cmu_wean not found (../shared absent)"
 fi

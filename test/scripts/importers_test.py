@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Tests of the dataset importers and the map builder (python3 unittest).
 
-scripts/carmen_to_bag.py, scripts/cmu_to_bag.py, scripts/cmu_map.py and scripts/build_map.py
-on small inputs written here, and, when ../shared/data (relative to the project root) is
+scripts/carmen_to_bag.py, scripts/cmu_to_bag.py, scripts/cmu_map.py, scripts/build_map.py and
+the scan overlay of imported data (scripts/plot_scan_overlay.py) on small inputs written here, and, when ../shared/data (relative to the project root) is
 present, on the real Intel and CMU Wean datasets.
 
 Run from anywhere: python3 test/scripts/importers_test.py
@@ -12,6 +12,7 @@ import contextlib
 import gzip
 import importlib.util
 import io
+import json
 import math
 import os
 import shutil
@@ -56,6 +57,8 @@ carmen_to_bag = load("carmen_to_bag")
 cmu_to_bag = load("cmu_to_bag")
 cmu_map = load("cmu_map")
 build_map = load("build_map")
+plot_scan_overlay = load("plot_scan_overlay")
+map_io = load("map_io")
 
 
 def run_main(module, args):
@@ -873,6 +876,109 @@ class BuildMapTest(TempDirTest):
         self.assertTrue(np.all(img[r > 1.6] == build_map.UNKNOWN))
         img, _, _ = self.build(bag)
         self.assertTrue(np.all(img == build_map.UNKNOWN))
+
+class PlotScanOverlayTest(TempDirTest):
+    """plot_scan_overlay.py: its geometry, and the agreement on a synthetic room."""
+
+    BOX = (-3.0, -2.0, 4.0, 3.0)
+    RES = 0.05
+
+    def test_dilate(self):
+        mask = np.zeros((9, 9), dtype=bool)
+        mask[4, 4] = True
+        near = plot_scan_overlay.dilate(mask, 2.0)
+        self.assertEqual(int(near.sum()), 13)  # the disk of radius 2 cells
+        self.assertTrue(near[4, 6] and near[2, 4] and near[5, 5])
+        self.assertFalse(near[6, 6] or near[4, 7])
+        mask[0, 0] = True  # at the border: no wrap-around
+        near = plot_scan_overlay.dilate(mask, 2.0)
+        self.assertFalse(near[8, 8] or near[0, 8])
+
+    def test_cells_and_agreement(self):
+        near = np.zeros((4, 6), dtype=bool)  # 4 rows: row 0 is the top, y in [2.0, 2.5)
+        near[0, 1] = True
+        origin, res = (1.0, 0.5), 0.5
+        pts = np.array([[1.6, 2.4], [1.6, 0.6], [0.9, 2.4], [1.6, 2.6]])
+        row, col = plot_scan_overlay.world_to_cell(pts, res, origin, 4)
+        self.assertEqual(list(row), [0, 3, 0, -1])
+        self.assertEqual(list(col), [1, 1, -1, 1])
+        ok = plot_scan_overlay.agreement_mask(pts, near, res, origin)
+        self.assertEqual(list(ok), [True, False, False, False])  # outside the map: no
+
+    def test_tum_and_interpolation(self):
+        lines = ["# t x y z qx qy qz qw"]
+        for t, x, y, th in ((11.0, 1.0, 0.0, -3.0), (10.0, 0.0, 0.0, 3.0)):
+            lines.append(f"{t} {x} {y} 0 0 0 {math.sin(th / 2)} {math.cos(th / 2)}")
+        t, poses = plot_scan_overlay.read_tum(self.write("e.tum", "\n".join(lines) + "\n"))
+        self.assertEqual(list(t), [10.0, 11.0])  # sorted
+        self.assertAlmostEqual(poses[0, 2], 3.0, delta=TOL)
+        x, y, th = plot_scan_overlay.interpolate_pose(t, poses, 10.5, 0.6)
+        self.assertAlmostEqual(x, 0.5, delta=TOL)
+        self.assertAlmostEqual(angle_diff(th, math.pi), 0.0, delta=TOL)  # across +-pi
+        self.assertPose(plot_scan_overlay.interpolate_pose(t, poses, 9.8, 0.5), poses[0])
+        self.assertPose(plot_scan_overlay.interpolate_pose(t, poses, 11.3, 0.5), poses[1])
+        self.assertIsNone(plot_scan_overlay.interpolate_pose(t, poses, 11.6, 0.5))
+
+    def test_endpoints(self):
+        ranges = [1.0, math.inf, 2.0, 0.05, 30.0, float("nan")]
+        pts = plot_scan_overlay.scan_endpoints((1.0, 2.0, math.pi / 2), (0.5, 0.0, 0.0), ranges,
+                                               0.0, math.pi / 2, 0.1, 30.0)
+        # laser at (1, 2.5) facing +y: beam 0 along +y, beam 2 along -y; the rest dropped
+        np.testing.assert_allclose(pts, [[1.0, 3.5], [1.0, 0.5]], atol=TOL)
+
+    def room_map(self):
+        """Writes the room's walls as a map_server map.
+
+        Returns:
+            The map's yaml.
+        """
+        ox, oy = self.BOX[0] - 0.5, self.BOX[1] - 0.5
+        w = int(round((self.BOX[2] - self.BOX[0] + 1.0) / self.RES))
+        h = int(round((self.BOX[3] - self.BOX[1] + 1.0) / self.RES))
+        xs = ox + (np.arange(w) + 0.5) * self.RES
+        ys = oy + (np.arange(h)[::-1] + 0.5) * self.RES  # row 0 at the top
+        gx, gy = np.meshgrid(xs, ys)
+        inside = ((gx > self.BOX[0]) & (gx < self.BOX[2]) & (gy > self.BOX[1]) &
+                  (gy < self.BOX[3]))
+        dist = np.minimum.reduce([np.abs(gx - self.BOX[0]), np.abs(gx - self.BOX[2]),
+                                  np.abs(gy - self.BOX[1]), np.abs(gy - self.BOX[3])])
+        pixels = np.where(inside, 254, 205).astype(np.uint8)
+        pixels[dist < self.RES] = 0
+        map_io.write_map(self.path("room"), pixels, self.RES, (ox, oy, 0.0))
+        return self.path("room.yaml")
+
+    def test_room(self):
+        poses = [(0.0, 0.0, 0.0), (0.5, 0.2, 0.4), (1.0, 0.5, 1.2), (1.5, 0.3, 2.5)]
+        bag = self.path("room.bag")
+        write_room_bag(bag, self.BOX, poses, (0.3, 0.1), 90)
+        map_yaml = self.room_map()
+
+        def agreement(shift, extra=()):
+            """Runs the script with the true poses shifted by SHIFT in x and y.
+
+            Args:
+                shift: [m].
+                extra: more arguments.
+
+            Returns:
+                The agreement it reports.
+            """
+            tum = "".join(f"{1.0 + i} {p[0] + shift} {p[1] + shift} 0 0 0 {math.sin(p[2] / 2)} "
+                          f"{math.cos(p[2] / 2)}\n" for i, p in enumerate(poses))
+            png = self.path(f"o{shift}.png")
+            code, text = run_main(plot_scan_overlay, [
+                "--bag", bag, "--map", map_yaml, "--estimate", self.write("e.tum", tum),
+                "--out", png, "--every", "1", "--dpi", "40", *extra])
+            self.assertEqual(code, 0, text)
+            self.assertGreater(os.path.getsize(png), 1000)
+            result = json.loads(next(l for l in text.splitlines() if l.startswith("{")))
+            self.assertEqual(result["scans"], len(poses))
+            return result["agreement"]
+
+        self.assertGreater(agreement(0.0), 0.99)
+        self.assertLess(agreement(0.4), 0.2)
+        # a wrong --laser-offset (instead of the bag's 0.3, 0.1) lowers it too
+        self.assertLess(agreement(0.0, ["--laser-offset=-0.3,0,0"]), 0.5)
 
 
 @unittest.skipUnless(os.path.isdir(DATA), f"{DATA} is absent: real-data tests skipped")
