@@ -69,10 +69,8 @@ if [ -f "$shared/cmu_wean/robotdata1.log" ]; then
   mkdir -p "$out/wean_track" "$out/wean_global"
   replay wean_track --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
     --initial-pose 40.0,41.4,4.6077 --set "{particles: 4000}"
-  # mcl_replay takes a --reference starting with '/' for a bag topic, so the TUM file goes
-  # as a relative path.
   replay wean_global --bag "$work/wean.bag" --map "$work/wean.yaml" --params "$root/cfg/wean.yaml" \
-    --global --reference "$(realpath --relative-to="$PWD" "$out/wean_track/estimate.tum")"
+    --global --reference "$out/wean_track/estimate.tum"
   # Evidence that the scans line up with the map: every 5th scan projected from wean_global's
   # estimate, and the fraction of end points within 2 cells of a wall (docs/img/wean_scans.png).
   python3 "$root/scripts/plot_scan_overlay.py" --bag "$work/wean.bag" --map "$work/wean.yaml" \

@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -105,7 +106,10 @@ void BagReplay::Run(const std::function<void(long, long)>& progress) {
   const std::string odom_frame = StripSlash(ros_.odom_frame);
   const std::string base_frame = StripSlash(ros_.base_frame);
   const bool odom_from_tf = ros_.odom_source == "tf";
-  const bool reference_is_file = !options_.reference.empty() && options_.reference[0] != '/';
+  // A topic starts with '/'; so does an absolute path, which names an existing file.
+  const bool reference_is_file =
+      !options_.reference.empty() &&
+      (options_.reference[0] != '/' || std::filesystem::is_regular_file(options_.reference));
 
   // --- Pass 1: odometry, tf, reference. ---------------------------------------------------
   PoseBuffer::Options all = OdometryBufferOptions();

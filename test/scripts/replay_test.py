@@ -80,6 +80,20 @@ class ReplayTest(unittest.TestCase):
         self.assertEqual(record["stamps_out_of_order"], 0)
         self.assertGreater(record["scans_per_s"], 0)
 
+    def test_an_absolute_tum_path_is_a_reference_file(self):
+        # A path starting with '/' that names a file is the file, not a bag topic (it used to
+        # fail with "no reference poses"): the replay's own estimates as the reference of a
+        # second replay, which starts from the first of them.
+        tum = os.path.abspath(os.path.join(self.out, "estimate.tum"))
+        out = os.path.join(self.dir.name, "self_reference")
+        run(TOOLS["mcl_replay"], "--bag", self.bag, "--map", os.path.join(ROOT, "maps/small.yaml"),
+            "--params", os.path.join(ROOT, "cfg/sim.yaml"), "--odom-source", "topic",
+            "--reference", tum, "--out", out, "--set", "{particles: 1000, threads: 1}", "--quiet")
+        with open(os.path.join(out, "metrics.json")) as f:
+            metrics = json.load(f)
+        self.assertEqual(metrics["updates"], 601)
+        self.assertLess(metrics["rmse_xy_m"], 0.05)  # two runs of the filter, not the same one
+
     def test_bad_arguments_fail_clearly(self):
         p = subprocess.run([TOOLS["mcl_replay"], "--bag", "/nonexistent.bag", "--map",
                             os.path.join(ROOT, "maps/small.yaml"), "--global"],

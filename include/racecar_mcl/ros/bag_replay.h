@@ -27,7 +27,8 @@ struct ReplayOptions {
   std::string scan_topic = "/scan";
   std::string odom_topic = "/odom";  ///< with odom_source "topic"
   /// A topic in the bag (geometry_msgs/PoseStamped, PoseWithCovarianceStamped or
-  /// nav_msgs/Odometry: base_link in the map frame) or a TUM file; empty: no reference.
+  /// nav_msgs/Odometry: base_link in the map frame) or a TUM file (a relative path, or an
+  /// absolute one that names an existing file); empty: no reference.
   std::string reference;
   /// The start: an explicit pose, else `global`, else the reference at the first scan.
   std::optional<Pose2> initial_pose;
