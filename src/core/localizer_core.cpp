@@ -225,7 +225,7 @@ void LocalizerCore::ApplyInitialPose(const Pose2& pose, const Eigen::Matrix3d& c
   filter_->InitGaussian(pose, cov);
   ResetLikelihoodAverages();
   global_proposal_pending_ = false;
-  global_corrections_ = -1;
+  global_phase_ = false;
   initialized_ = true;
   corrected_since_init_ = false;  // the first scan after a new pose is always folded in
   has_odom_anchor_ = false;       // the pose holds "now": motion counts from the next scan on
@@ -237,7 +237,8 @@ bool LocalizerCore::SetGlobal() {
   filter_->InitUniform(*map_->grid);
   ResetLikelihoodAverages();
   global_proposal_pending_ = options_.recovery.global_candidates > 0;
-  global_corrections_ = 0;
+  global_phase_ = true;
+  global_start_ = std::numeric_limits<double>::quiet_NaN();
   initialized_ = true;
   corrected_since_init_ = false;
   has_odom_anchor_ = false;
@@ -414,9 +415,12 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     // While lost, and for a while after a global initialisation (where a wrong place can
     // explain the first scans as well as the right one), part of the cloud is redrawn from
     // scan-matched free-space poses.
-    const bool global_phase = global_corrections_ >= 0 && global_corrections_ < kGlobalPhase;
-    if (global_corrections_ >= 0) ++global_corrections_;
-    if ((lost_ || global_phase) && ro.enabled) {
+    if (global_phase_) {
+      // (Re)started at the first correction, and when time went back (a bag on loop).
+      if (!(stamp >= global_start_)) global_start_ = stamp;
+      global_phase_ = stamp - global_start_ < kGlobalPhase;
+    }
+    if ((lost_ || global_phase_) && ro.enabled) {
       Rng rng = Rng::ForStream(options_.filter.seed, 0x7ec0, ++recoveries_);
       r.injected = Recover(rng, lost_ ? ro.inject_fraction : kGlobalPhaseFraction);
       r.resampled = true;

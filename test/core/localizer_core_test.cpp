@@ -186,6 +186,43 @@ TEST(LocalizerCore, TracksAndComputesMapToOdom) {
   EXPECT_GT(core.ScanAgreement(0.2f), 0.9);
 }
 
+// Global initialisation on the cluttered map: the cloud drawn from scan-matched candidates
+// finds the car, and the scan-matched injection that follows lasts 10 s of scan time whether
+// scans come at 40 Hz or 5 Hz (it used to be counted in corrections: 80 s at 5 Hz).
+TEST(LocalizerCore, GlobalLocalizationFindsTheCarAndInjectsForTenSecondsAtAnyScanRate) {
+  for (const double rate : {40.0, 5.0}) {
+    SCOPED_TRACE(rate);
+    World w(3);
+    LocalizerOptions o = Options();
+    o.filter.max_particles = 6000;
+    o.update_min_distance = o.update_min_angle = 0.0;  // every scan is a correction
+    LocalizerCore core(o);
+    core.SetMap(BuildMapBundle(w.grid(), core.options()));
+    ASSERT_TRUE(core.SetGlobal());
+    EXPECT_EQ(core.filter().size(), 6000);
+    const SensorOffset mount{0.25f, 0.0f, 0.0f};
+    double t = 100.0, last_injection = -1.0;
+    uint64_t injected_before = 0;
+    for (int step = 0; t < 100.0 + 20.0; ++step) {
+      // Back and forth in front of the thick wall: 0.6 m each way, turning a little.
+      const double dir = (static_cast<int>(t - 100.0) / 2) % 2 ? -1.0 : 1.0;
+      w.Drive(Pose2{dir * 0.3 / rate, 0.0, dir * 0.1 / rate});
+      const UpdateResult r =
+          core.ProcessScan(w.Scan(mount), mount, false, w.odom(), t += 1.0 / rate);
+      ASSERT_EQ(r.status, UpdateResult::Status::kUpdated) << step;
+      ASSERT_FALSE(r.lost) << step;
+      if (core.counters().injected_particles > injected_before) last_injection = t - 100.0;
+      injected_before = core.counters().injected_particles;
+    }
+    EXPECT_LT(PositionError(core, w.truth()), 0.1);
+    EXPECT_LT(std::abs(WrapAngle(core.estimate().mean.theta - w.truth().theta)), 0.05);
+    // Injection in the first 10 s of scans (the first scan draws the cloud, the next ones
+    // inject), none after.
+    EXPECT_GT(last_injection, 9.0);
+    EXPECT_LE(last_injection, 10.0 + 1.0 / rate + 1e-9);
+  }
+}
+
 // An estimate held far from the truth (tiny covariance) explains few beams.
 TEST(LocalizerCore, ScanAgreementTellsAWrongPoseFromARightOne) {
   World w;

@@ -211,10 +211,13 @@ class LocalizerCore {
   std::vector<float> corrected_ranges_;       // the last corrected scan's kept ranges
   mutable Eigen::MatrixXf agreement_ranges_;  // ScanAgreement's scratch
   void ResetLikelihoodAverages();
-  int Recover(Rng& rng, double fraction);   // returns the number of particles injected
-  static constexpr int kGlobalPhase = 400;  // corrections (10 s at 40 Hz) after a global init
+  int Recover(Rng& rng, double fraction);  // returns the number of particles injected
+  // [s] of scan time after a global initialisation with kGlobalPhaseFraction injected per
+  // correction. In scan time, not corrections: a 5 Hz log must not get eight times as long.
+  static constexpr double kGlobalPhase = 10.0;
   static constexpr double kGlobalPhaseFraction = 0.05;
-  int global_corrections_ = -1;  // corrections since a global initialisation (-1: none)
+  bool global_phase_ = false;  // set by SetGlobal, over kGlobalPhase after global_start_
+  double global_start_ = 0.0;  // [s] stamp of the first correction after SetGlobal (NaN: none yet)
   /// k poses from the free space kept by the current scan's likelihood among
   /// k * candidates_per_pose uniform candidates, into picked_. False without free space or
   /// when no candidate explains the scan.
