@@ -266,7 +266,9 @@ def main():
             if start_t is None:
                 start_t = state["truth_t"]
             t = state["truth_t"] - start_t
-            if t >= next_kidnap and state["truth"] is not None:
+            # No kidnapping that could not be recovered before the end.
+            if (t >= next_kidnap and state["truth"] is not None and
+                    t < args.duration - RECOVER_LIMIT - RECOVER_HOLD):
                 x, y, _ = state["truth"]
                 far = [k for k, w in enumerate(route)
                        if math.hypot(w[0] - x, w[1] - y) >= KIDNAP_MIN_DISTANCE]
