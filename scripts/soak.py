@@ -122,8 +122,11 @@ def rss_mb(pid):
     return float("nan")
 
 
-def find_manager(name="mcl_manager"):
-    out = subprocess.run(["pgrep", "-f", "__name:=%s" % name], capture_output=True, text=True)
+def find_manager(log_dir, name="mcl_manager"):
+    """The pid of this run's nodelet manager (roslaunch gives it a log under `log_dir`; other
+    launches on the machine may run managers of the same name)."""
+    out = subprocess.run(["pgrep", "-f", "__name:=%s __log:=%s/" % (name, log_dir)],
+                         capture_output=True, text=True)
     pids = [int(p) for p in out.stdout.split()]
     return pids[0] if pids else None
 
@@ -146,7 +149,8 @@ def main():
 
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:%d" % port,
-               ROS_LOG_DIR=os.path.join(args.out, "log"), ROS_HOME=os.path.join(args.out, "ros"))
+               ROS_LOG_DIR=os.path.abspath(os.path.join(args.out, "log")),
+               ROS_HOME=os.path.abspath(os.path.join(args.out, "ros")))
     os.environ.update(env)
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), "racecar_mcl", "sim.launch", "map:=" + os.path.abspath(args.map),
@@ -252,7 +256,7 @@ def main():
                 manager_lost = True
                 break
             if manager_pid is None:
-                manager_pid = find_manager()
+                manager_pid = find_manager(env["ROS_LOG_DIR"])
             elif not os.path.exists("/proc/%d" % manager_pid):
                 print("soak: the nodelet manager (pid %d) is gone" % manager_pid, flush=True)
                 manager_lost = True
