@@ -206,6 +206,7 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
     // Validates symmetry and positive semi-definiteness before touching any particle.
     ParticleFilterOptions probe = options_.filter;
     probe.particles = 1;
+    probe.min_particles = probe.max_particles = 0;  // a fixed count: 1 may be below min_particles
     probe.threads = 1;
     ParticleFilter(probe).InitGaussian(pose, cov);
   } catch (const std::invalid_argument& e) {

@@ -154,6 +154,23 @@ TEST(LocalizerCore, AnInitialPoseBeforeTheMapIsAppliedWhenTheMapArrives) {
   EXPECT_LT(PositionError(core, w.truth()), 0.05);
 }
 
+// Found by fuzz/pose_fuzz.cpp: SetInitialPose validated the covariance with a one-particle
+// probe filter built from the options, which KLD-sampling with min_particles > 1 refused, so
+// every initial pose was rejected.
+TEST(LocalizerCore, AcceptsInitialPosesWithAnAdaptiveParticleCount) {
+  World w;
+  LocalizerOptions o = Options();
+  o.filter.min_particles = 500;
+  o.filter.max_particles = 3000;
+  LocalizerCore core(o);
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why)) << why;
+  EXPECT_TRUE(core.initialized());
+  EXPECT_EQ(core.filter().size(), o.filter.particles);
+  EXPECT_LT(PositionError(core, w.truth()), 0.05);
+}
+
 TEST(LocalizerCore, TracksAndComputesMapToOdom) {
   World w;
   LocalizerCore core(Options());
