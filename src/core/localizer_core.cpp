@@ -178,6 +178,11 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
   for (int k = 0; k < 3; ++k) {
     if (covariance(k, k) < 0.0) return reject("initial covariance has a negative variance");
   }
+  // Wider than this says nothing about where the robot is, and particles drawn from it could
+  // leave float range (the eigen-decomposition also leaks some yaw variance into x and y).
+  if (covariance(0, 0) > 1e12 || covariance(1, 1) > 1e12 || covariance(2, 2) > 1e4) {
+    return reject("initial covariance is too wide (variance above 1e12 m^2 or 1e4 rad^2)");
+  }
   if (std::abs(pose.x) > 1e6 || std::abs(pose.y) > 1e6) {
     return reject("initial pose is more than 1e6 m from the origin");
   }

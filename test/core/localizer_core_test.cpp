@@ -143,6 +143,28 @@ TEST(LocalizerCore, RejectsBadInitialPosesAndKeepsWaiting) {
             UpdateResult::Status::kNoInitialPose);
 }
 
+// Found by fuzz/pose_fuzz.cpp: a finite but huge variance (3e284 m^2) was accepted, the
+// particles drawn from it overflowed float, and the estimate became NaN.
+TEST(LocalizerCore, RejectsInitialCovariancesTooWideForTheParticles) {
+  World w;
+  LocalizerCore core(Options());
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why)) << why;
+  const Pose2 before = core.estimate().mean;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Matrix3d wide = Cov(0.1, 0.1);
+    wide(k, k) = 3e284;
+    EXPECT_FALSE(core.SetInitialPose(w.truth(), wide, &why)) << k;
+    EXPECT_NE(why.find("too wide"), std::string::npos) << why;
+    EXPECT_EQ(core.estimate().mean.x, before.x);
+  }
+  // Wide but sane: 100 km and any heading.
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(1e5, 10.0), &why)) << why;
+  EXPECT_TRUE(core.estimate().mean.IsFinite());
+  EXPECT_TRUE(core.filter().particles().allFinite());
+}
+
 TEST(LocalizerCore, AnInitialPoseBeforeTheMapIsAppliedWhenTheMapArrives) {
   World w;
   LocalizerCore core(Options());

@@ -158,9 +158,9 @@ class LocalizerCore {
   const MapBundle* map() const { return map_.get(); }
 
   /// Sets the pose (base_link in the map frame [m, rad]) with its covariance (x, y, yaw). Returns
-  /// false with `why` for non-finite values, negative variances, a non-PSD covariance or a pose
-  /// far outside the map; the filter is untouched then. Without a map yet, it is remembered and
-  /// applied when the map arrives.
+  /// false with `why` for non-finite values, negative variances, variances above 1e12 m^2 (x, y)
+  /// or 1e4 rad^2 (yaw), a non-PSD covariance or a pose far outside the map; the filter is
+  /// untouched then. Without a map yet, it is remembered and applied when the map arrives.
   bool SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& covariance, std::string* why);
   /// Spreads particles uniformly over the free space of the map (false without a map).
   bool SetGlobal();
