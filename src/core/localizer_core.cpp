@@ -318,11 +318,15 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     r.status = Status::kStampOutOfOrder;
     return r;
   }
-  if (!odom_pose.IsFinite() || !std::isfinite(mount.x) || !std::isfinite(mount.y) ||
+  // Odometry farther out than kMaxOdometry is garbage, and would overflow map -> odom (its
+  // inverse composed with the estimate) or the increment between two poses to inf or NaN.
+  constexpr double kMaxOdometry = 1e9;  // [m]
+  if (!odom_pose.IsFinite() || std::abs(odom_pose.x) > kMaxOdometry ||
+      std::abs(odom_pose.y) > kMaxOdometry || !std::isfinite(mount.x) || !std::isfinite(mount.y) ||
       !std::isfinite(mount.yaw)) {
     ++counters_.odometry_rejected;
     r.status = Status::kBadOdometry;
-    r.message = "odometry or laser pose is not finite";
+    r.message = "odometry or laser pose is not finite (or odometry is beyond 1e9 m)";
     return r;
   }
   if (!PrepareScan(scan, options_.scan, static_cast<float>(options_.beam.max_range), &prepared_,

@@ -295,6 +295,31 @@ TEST(LocalizerCore, DropsOutOfOrderStampsBadOdometryAndBadScans) {
             UpdateResult::Status::kStationary);
 }
 
+// Found by fuzz/scan_fuzz.cpp: a finite but huge odometry pose (1.8e308 m) was accepted, and
+// map -> odom, Compose(estimate, Inverse(odom)), overflowed to inf.
+TEST(LocalizerCore, RefusesOdometryFarEnoughOutToOverflowMapToOdom) {
+  World w;
+  LocalizerCore core(Options());
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why));
+  ASSERT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), 1.0).status,
+            UpdateResult::Status::kUpdated);
+  const double t = 1.0;
+  int k = 0;
+  for (const Pose2& odom :
+       {Pose2{1.55e308, -1.78e308, 2.87}, Pose2{2e9, 0.0, 0.0}, Pose2{0.0, -1e10, 0.0}}) {
+    const UpdateResult r = core.ProcessScan(w.Scan(), {}, false, odom, t + 0.1 * ++k);
+    EXPECT_EQ(r.status, UpdateResult::Status::kBadOdometry) << k;
+    EXPECT_TRUE(core.map_to_odom().IsFinite()) << k;
+  }
+  EXPECT_EQ(core.counters().odometry_rejected, 3u);
+  // Far but sane odometry (1000 km) still works.
+  EXPECT_NE(core.ProcessScan(w.Scan(), {}, false, Pose2{1e6, -1e6, 0.5}, 2.0).status,
+            UpdateResult::Status::kBadOdometry);
+  EXPECT_TRUE(core.map_to_odom().IsFinite());
+}
+
 TEST(LocalizerCore, AnOdometryJumpIsNotApplied) {
   World w;
   LocalizerCore core(Options());

@@ -89,7 +89,7 @@ struct LocalizerCounters {
   uint64_t scans_without_initial_pose = 0;
   uint64_t stamps_out_of_order = 0;  ///< older than or equal to the last processed scan
   uint64_t odometry_jumps = 0;
-  uint64_t odometry_rejected = 0;     ///< non-finite odometry poses
+  uint64_t odometry_rejected = 0;     ///< non-finite odometry poses, or beyond 1e9 m
   uint64_t corrections_rejected = 0;  ///< no particle had a finite likelihood
   uint64_t stationary_skips = 0;      ///< scans not folded in: robot not moved enough
   uint64_t initial_poses_rejected = 0;
@@ -106,7 +106,7 @@ struct UpdateResult {
     kNoInitialPose,       ///< nothing done
     kScanRejected,        ///< nothing done; `message` says why
     kStampOutOfOrder,     ///< nothing done (duplicate or older stamp)
-    kBadOdometry,         ///< nothing done (non-finite odometry pose)
+    kBadOdometry,         ///< nothing done (odometry pose non-finite or beyond 1e9 m)
     kCorrectionRejected,  ///< predicted only; weights kept
     kStationary,          ///< predicted only: not moved enough since the last correction
   };
