@@ -63,7 +63,16 @@ Raycaster::Raycaster(std::shared_ptr<const OccupancyGrid> grid_ptr, const Raycas
       yaw_(static_cast<float>(grid_ptr->origin().theta)),
       cos_yaw_(static_cast<float>(std::cos(grid_ptr->origin().theta))),
       sin_yaw_(static_cast<float>(std::sin(grid_ptr->origin().theta))),
-      inv_res_(static_cast<float>(1.0 / grid_ptr->resolution())) {}
+      inv_res_(static_cast<float>(1.0 / grid_ptr->resolution())) {
+  // Rays are traced in float: a resolution beyond float range (valid for OccupancyGrid) would
+  // turn ranges into inf * 0 = NaN.
+  if (!(std::isfinite(resolution_) && resolution_ > 0.0f && std::isfinite(inv_res_) &&
+        std::isfinite(max_range_cells_))) {
+    throw std::invalid_argument("raycaster: map resolution " +
+                                std::to_string(grid_ptr->resolution()) + " m and max_range " +
+                                std::to_string(options.max_range) + " m are outside float range");
+  }
+}
 
 void Raycaster::Cast(const Eigen::Ref<const Eigen::Matrix3Xf>& poses, const BeamSet& beams,
                      Eigen::Ref<Eigen::MatrixXf> ranges, ThreadPool* pool) const {

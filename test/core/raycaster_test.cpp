@@ -155,6 +155,22 @@ TEST(Raycaster, InvalidStartsReturnZero) {
   }
 }
 
+// Found by fuzz/grid_fuzz.cpp: a resolution beyond float range (4e134 m per cell, which
+// OccupancyGrid accepts) made every method return NaN ranges (inf * 0).
+TEST(Raycaster, RefusesResolutionsOutsideFloatRange) {
+  for (const double res : {4e134, 1e-300}) {  // 1e-300: max_range in cells overflows too
+    const auto grid = Room(10, 10).Grid(res);
+    for (const auto& m : RaycasterMethods()) {
+      EXPECT_THROW(MakeRaycaster(m, grid, Options()), std::invalid_argument) << m << " " << res;
+    }
+  }
+  const auto coarse = Room(10, 10).Grid(100.0);  // coarse, but fine in float
+  for (const auto& m : RaycasterMethods()) {
+    const float r = MakeRaycaster(m, coarse, Options())->CastOne(500.0, 500.0, 0.3);
+    EXPECT_TRUE(r >= 0.0f && r <= 10.0f) << m << " " << r;
+  }
+}
+
 TEST(Raycaster, AxisAlignedWallsFromAllFourDirections) {
   // Room 100 x 80 cells: free space is cells 1..98 x 1..78, walls' faces at x = 1 and 99,
   // y = 1 and 79 [cells]. Start at (30.3, 20.7) cells.

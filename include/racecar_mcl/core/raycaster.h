@@ -139,7 +139,8 @@ class Raycaster {
   }
 
  protected:
-  /// Throws std::invalid_argument for a null grid or bad options.
+  /// Throws std::invalid_argument for a null grid, bad options, or a resolution (or max_range in
+  /// cells) that float cannot represent.
   Raycaster(std::shared_ptr<const OccupancyGrid> grid, const RaycasterOptions& options);
   /// Casts poses [begin, end) of `poses` into `out` (column-major, `stride` floats per column).
   virtual void CastColumns(const Eigen::Ref<const Eigen::Matrix3Xf>& poses, const BeamSet& beams,
@@ -234,7 +235,8 @@ const std::vector<std::string>& RaycasterMethods();
 
 /// Builds a raycaster by name: bresenham, ray_marching, cddt, pcddt, lut. `build_pool`
 /// (optional) parallelises table construction. Throws std::invalid_argument for an unknown
-/// method or bad options, and (lut) when the table would exceed lut_max_memory_mb.
+/// method, bad options or a grid as Raycaster's constructor refuses, and (lut) when the table
+/// would exceed lut_max_memory_mb.
 std::unique_ptr<Raycaster> MakeRaycaster(const std::string& method,
                                          std::shared_ptr<const OccupancyGrid> grid,
                                          const RaycasterOptions& options,
