@@ -185,9 +185,12 @@ double ParticleFilter::PositionSpread() const {
 }
 
 uint64_t ParticleFilter::CellKey(int64_t i, double inv_xy, double inv_theta) const {
-  // 21 bits per coordinate: +-1 M cells, i.e. +-500 km at 0.5 m.
+  // 21 bits per coordinate: +-1 M cells, i.e. +-500 km at 0.5 m; cells farther out alias.
+  // Through int64, clamped: a double below 0 or beyond 2^63 cast to uint64 is undefined.
   const auto bin = [](double v) {
-    return static_cast<uint64_t>(std::floor(v) + 1048576.0) & 0x1fffff;
+    const double f = std::floor(v);
+    const double c = f > 4e18 ? 4e18 : (f >= -4e18 ? f : -4e18);  // NaN too
+    return static_cast<uint64_t>(static_cast<int64_t>(c) + 1048576) & 0x1fffff;
   };
   return (bin(particles_(0, i) * inv_xy) << 42 | bin(particles_(1, i) * inv_xy) << 21 |
           bin((particles_(2, i) + kPi) * inv_theta)) +

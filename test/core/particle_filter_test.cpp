@@ -394,5 +394,24 @@ TEST(ParticleFilter, EstimateOfATwoPlaceCloudIsTheHeavierPlace) {
   EXPECT_NEAR(mean.mean.x, 4.0, 0.05);  // what the plain mean would have said
 }
 
+// Found by fuzz/pose_fuzz.cpp under UBSan: the cell key of the KLD bins and of the estimate's
+// mode search cast a negative double to uint64 for particles more than 2^20 cells left of or
+// below the origin: undefined behaviour, which plain x86 builds happen to survive, so this test
+// passes there either way; build/fuzz/pose_replay on
+// fuzz/corpus/pose/regress_far_particles_cell_key reported it. Far clouds bin and estimate.
+TEST(ParticleFilter, FarAwayParticlesBinAndEstimate) {
+  ParticleFilter pf(Options(500));
+  for (const Pose2& mean : {Pose2{-3e6, 2e6, 0.5}, Pose2{-1e18, -5e17, -2.0}}) {
+    pf.InitGaussian(mean, Eigen::Vector3d(1e-4, 1e-4, 1e-4).asDiagonal());
+    EXPECT_GE(pf.OccupiedBins(), 1);
+    EXPECT_LE(pf.OccupiedBins(), 8);
+    // Wide enough for the mode search (which keys cells too).
+    pf.InitGaussian(mean, Eigen::Vector3d(4.0, 4.0, 0.01).asDiagonal());
+    const PoseEstimate e = pf.Estimate();
+    EXPECT_TRUE(e.mean.IsFinite());
+    EXPECT_NEAR(e.mean.x, mean.x, std::max(3.0, 1e-6 * std::abs(mean.x)));
+  }
+}
+
 }  // namespace
 }  // namespace racecar_mcl
