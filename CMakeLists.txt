@@ -165,6 +165,18 @@ if(CATKIN_ENABLE_TESTING)
     COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/scripts/importers_test.py)
   add_test(NAME core.ros_free
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/check_core_ros_free.sh ${CMAKE_CURRENT_SOURCE_DIR})
+  # --- fuzz harnesses (fuzz/, issue #8) ---------------------------------------------------------
+  # Built without libFuzzer (fuzz/replay_main.cpp) to replay the committed seed corpus and check
+  # it matches the harnesses' seed encoders; `make fuzz` fuzzes them with clang.
+  foreach(name scan grid map_file pose)
+    add_executable(fuzz_${name}_replay fuzz/${name}_fuzz.cpp fuzz/replay_main.cpp)
+    target_link_libraries(fuzz_${name}_replay racecar_mcl_core)
+    target_compile_definitions(fuzz_${name}_replay PRIVATE
+      MCL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    add_test(NAME fuzz.corpus_replay.${name} COMMAND fuzz_${name}_replay
+      --check-seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${name})
+  endforeach()
+  # --- end of fuzz harnesses --------------------------------------------------------------------
 
   # --- ROS tests (test/ros/) -------------------------------------------------------------------
   # rostests of the localizer nodelet in a manager against test_feeder, a node that plays a
