@@ -58,3 +58,10 @@ format:
 
 clean:
 	rm -rf build
+
+# libFuzzer harnesses of the core (fuzz/, docs/fuzzing.md): builds them with clang (installed
+# when missing) and runs each for FUZZ_SECONDS, two at a time; fails on any finding.
+FUZZ_SECONDS ?= 600
+.PHONY: fuzz
+fuzz:
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh
