@@ -178,6 +178,11 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
   for (int k = 0; k < 3; ++k) {
     if (covariance(k, k) < 0.0) return reject("initial covariance has a negative variance");
   }
+  // Wider than this says nothing about where the robot is, and particles drawn from it could
+  // leave float range (the eigen-decomposition also leaks some yaw variance into x and y).
+  if (covariance(0, 0) > 1e12 || covariance(1, 1) > 1e12 || covariance(2, 2) > 1e4) {
+    return reject("initial covariance is too wide (variance above 1e12 m^2 or 1e4 rad^2)");
+  }
   if (std::abs(pose.x) > 1e6 || std::abs(pose.y) > 1e6) {
     return reject("initial pose is more than 1e6 m from the origin");
   }
@@ -206,6 +211,7 @@ bool LocalizerCore::SetInitialPose(const Pose2& pose, const Eigen::Matrix3d& cov
     // Validates symmetry and positive semi-definiteness before touching any particle.
     ParticleFilterOptions probe = options_.filter;
     probe.particles = 1;
+    probe.min_particles = probe.max_particles = 0;  // a fixed count: 1 may be below min_particles
     probe.threads = 1;
     ParticleFilter(probe).InitGaussian(pose, cov);
   } catch (const std::invalid_argument& e) {
@@ -313,11 +319,15 @@ UpdateResult LocalizerCore::ProcessScan(const ScanView& scan, const SensorOffset
     r.status = Status::kStampOutOfOrder;
     return r;
   }
-  if (!odom_pose.IsFinite() || !std::isfinite(mount.x) || !std::isfinite(mount.y) ||
+  // Odometry farther out than kMaxOdometry is garbage, and would overflow map -> odom (its
+  // inverse composed with the estimate) or the increment between two poses to inf or NaN.
+  constexpr double kMaxOdometry = 1e9;  // [m]
+  if (!odom_pose.IsFinite() || std::abs(odom_pose.x) > kMaxOdometry ||
+      std::abs(odom_pose.y) > kMaxOdometry || !std::isfinite(mount.x) || !std::isfinite(mount.y) ||
       !std::isfinite(mount.yaw)) {
     ++counters_.odometry_rejected;
     r.status = Status::kBadOdometry;
-    r.message = "odometry or laser pose is not finite";
+    r.message = "odometry or laser pose is not finite (or odometry is beyond 1e9 m)";
     return r;
   }
   if (!PrepareScan(scan, options_.scan, static_cast<float>(options_.beam.max_range), &prepared_,

@@ -143,6 +143,28 @@ TEST(LocalizerCore, RejectsBadInitialPosesAndKeepsWaiting) {
             UpdateResult::Status::kNoInitialPose);
 }
 
+// Found by fuzz/pose_fuzz.cpp: a finite but huge variance (3e284 m^2) was accepted, the
+// particles drawn from it overflowed float, and the estimate became NaN.
+TEST(LocalizerCore, RejectsInitialCovariancesTooWideForTheParticles) {
+  World w;
+  LocalizerCore core(Options());
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why)) << why;
+  const Pose2 before = core.estimate().mean;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Matrix3d wide = Cov(0.1, 0.1);
+    wide(k, k) = 3e284;
+    EXPECT_FALSE(core.SetInitialPose(w.truth(), wide, &why)) << k;
+    EXPECT_NE(why.find("too wide"), std::string::npos) << why;
+    EXPECT_EQ(core.estimate().mean.x, before.x);
+  }
+  // Wide but sane: 100 km and any heading.
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(1e5, 10.0), &why)) << why;
+  EXPECT_TRUE(core.estimate().mean.IsFinite());
+  EXPECT_TRUE(core.filter().particles().allFinite());
+}
+
 TEST(LocalizerCore, AnInitialPoseBeforeTheMapIsAppliedWhenTheMapArrives) {
   World w;
   LocalizerCore core(Options());
@@ -151,6 +173,23 @@ TEST(LocalizerCore, AnInitialPoseBeforeTheMapIsAppliedWhenTheMapArrives) {
   EXPECT_FALSE(core.initialized());
   core.SetMap(BuildMapBundle(w.grid(), core.options()));
   EXPECT_TRUE(core.initialized());
+  EXPECT_LT(PositionError(core, w.truth()), 0.05);
+}
+
+// Found by fuzz/pose_fuzz.cpp: SetInitialPose validated the covariance with a one-particle
+// probe filter built from the options, which KLD-sampling with min_particles > 1 refused, so
+// every initial pose was rejected.
+TEST(LocalizerCore, AcceptsInitialPosesWithAnAdaptiveParticleCount) {
+  World w;
+  LocalizerOptions o = Options();
+  o.filter.min_particles = 500;
+  o.filter.max_particles = 3000;
+  LocalizerCore core(o);
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why)) << why;
+  EXPECT_TRUE(core.initialized());
+  EXPECT_EQ(core.filter().size(), o.filter.particles);
   EXPECT_LT(PositionError(core, w.truth()), 0.05);
 }
 
@@ -291,6 +330,31 @@ TEST(LocalizerCore, DropsOutOfOrderStampsBadOdometryAndBadScans) {
   core.ResetTime();
   EXPECT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), 1.0).status,
             UpdateResult::Status::kStationary);
+}
+
+// Found by fuzz/scan_fuzz.cpp: a finite but huge odometry pose (1.8e308 m) was accepted, and
+// map -> odom, Compose(estimate, Inverse(odom)), overflowed to inf.
+TEST(LocalizerCore, RefusesOdometryFarEnoughOutToOverflowMapToOdom) {
+  World w;
+  LocalizerCore core(Options());
+  core.SetMap(BuildMapBundle(w.grid(), core.options()));
+  std::string why;
+  ASSERT_TRUE(core.SetInitialPose(w.truth(), Cov(0.05, 0.02), &why));
+  ASSERT_EQ(core.ProcessScan(w.Scan(), {}, false, w.odom(), 1.0).status,
+            UpdateResult::Status::kUpdated);
+  const double t = 1.0;
+  int k = 0;
+  for (const Pose2& odom :
+       {Pose2{1.55e308, -1.78e308, 2.87}, Pose2{2e9, 0.0, 0.0}, Pose2{0.0, -1e10, 0.0}}) {
+    const UpdateResult r = core.ProcessScan(w.Scan(), {}, false, odom, t + 0.1 * ++k);
+    EXPECT_EQ(r.status, UpdateResult::Status::kBadOdometry) << k;
+    EXPECT_TRUE(core.map_to_odom().IsFinite()) << k;
+  }
+  EXPECT_EQ(core.counters().odometry_rejected, 3u);
+  // Far but sane odometry (1000 km) still works.
+  EXPECT_NE(core.ProcessScan(w.Scan(), {}, false, Pose2{1e6, -1e6, 0.5}, 2.0).status,
+            UpdateResult::Status::kBadOdometry);
+  EXPECT_TRUE(core.map_to_odom().IsFinite());
 }
 
 TEST(LocalizerCore, AnOdometryJumpIsNotApplied) {
