@@ -143,6 +143,7 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(root, "results", "soak"))
     args = ap.parse_args()
+    args.out = os.path.abspath(args.out)  # the nodes run in ROS_HOME
     os.makedirs(args.out, exist_ok=True)
     rng = np.random.default_rng(args.seed)
     random.seed(args.seed)
