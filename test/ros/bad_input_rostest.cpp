@@ -801,8 +801,8 @@ int main(int argc, char** argv) {
   spinner.start();
   racecar_mcl::g = std::make_unique<racecar_mcl::Harness>();
   const int result = RUN_ALL_TESTS();
+  spinner.stop();  // its threads run the harness's callbacks: before the harness goes
   racecar_mcl::g.reset();
-  spinner.stop();
   ros::shutdown();
   return result;
 }
