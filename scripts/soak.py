@@ -131,6 +131,44 @@ def find_manager(log_dir, name="mcl_manager"):
     return pids[0] if pids else None
 
 
+def plot(rows, kidnaps, summary, path):
+    """Resident memory and filter update time over sim time, kidnappings marked."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    hours = [r["sim_s"] / 3600.0 for r in rows]
+    rss = [r["rss_mb"] for r in rows]
+    ax[0].plot(hours, rss, color="tab:blue")
+    ax[0].set_ylabel("manager RSS [MB]")
+    ax[0].set_ylim(0, 1.2 * max(rss))
+    ax[1].plot(hours, [r["update_ms_p50"] for r in rows], label="update p50")
+    ax[1].plot(hours, [r["update_ms_p99"] for r in rows], label="update p99")
+    for kn in kidnaps:
+        ax[1].axvline(kn["t"] / 3600.0, color="0.8", lw=0.8, zorder=0)
+    ax[1].set_ylabel("filter update [ms]")
+    ax[1].set_xlabel("sim time [h] (grey: kidnappings)")
+    ax[1].legend(loc="upper right")
+    ax[0].set_title("soak: %.1f h of sim time at %gx, %d kidnappings, %d map swaps" %
+                    (summary["sim_s"] / 3600.0, summary["rate"], len(kidnaps), summary["map_swaps"]))
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
+def replot(out):
+    """Draws <out>/soak.png again from the files of a finished run."""
+    with open(os.path.join(out, "soak.csv")) as f:
+        lines = f.read().splitlines()
+    keys = lines[0].split(",")
+    rows = [{k: float(v) if v not in ("", "None") else float("nan")
+             for k, v in zip(keys, line.split(","))} for line in lines[1:]]
+    with open(os.path.join(out, "kidnaps.json")) as f:
+        kidnaps = json.load(f)
+    with open(os.path.join(out, "soak.json")) as f:
+        summary = json.load(f)
+    plot(rows, kidnaps, summary, os.path.join(out, "soak.png"))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -142,7 +180,11 @@ def main():
     ap.add_argument("--particles", type=int, default=4000)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(root, "results", "soak"))
+    ap.add_argument("--replot", action="store_true", help="only redraw <out>/soak.png")
     args = ap.parse_args()
+    if args.replot:
+        replot(args.out)
+        return 0
     args.out = os.path.abspath(args.out)  # the nodes run in ROS_HOME
     os.makedirs(args.out, exist_ok=True)
     rng = np.random.default_rng(args.seed)
@@ -390,25 +432,7 @@ def main():
     with open(os.path.join(args.out, "soak.json"), "w") as f:
         json.dump(summary, f, indent=1)
     if rows:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-        hours = [r["sim_s"] / 3600.0 for r in rows]
-        ax[0].plot(hours, [r["rss_mb"] for r in rows], color="tab:blue")
-        ax[0].set_ylabel("manager RSS [MB]")
-        ax[0].set_ylim(bottom=0)
-        ax[1].plot(hours, [r["update_ms_p50"] for r in rows], label="update p50")
-        ax[1].plot(hours, [r["update_ms_p99"] for r in rows], label="update p99")
-        for kn in kidnaps:
-            ax[1].axvline(kn["t"] / 3600.0, color="0.8", lw=0.8, zorder=0)
-        ax[1].set_ylabel("filter update [ms]")
-        ax[1].set_xlabel("sim time [h] (grey: kidnappings)")
-        ax[1].legend(loc="upper right")
-        ax[0].set_title("soak: %.1f h of sim time at %gx, %d kidnappings, %d map swaps" %
-                        (summary["sim_s"] / 3600.0, args.rate, len(kidnaps), swaps))
-        fig.tight_layout()
-        fig.savefig(os.path.join(args.out, "soak.png"), dpi=90)
+        plot(rows, kidnaps, summary, os.path.join(args.out, "soak.png"))
     print("soak: %s" % ("PASSED" if not failures else "FAILED: " + "; ".join(failures)))
     print(json.dumps(summary))
     return 0 if not failures else 1
