@@ -568,8 +568,11 @@ int main(int argc, char** argv) {
   spinner.start();
   racecar_mcl::g_harness = std::make_unique<racecar_mcl::Harness>();
   const int result = RUN_ALL_TESTS();
-  racecar_mcl::g_harness.reset();
+  // The spinner's threads run the harness's callbacks: stop them before the harness goes (its
+  // containers are destroyed before its subscribers; AddressSanitizer caught a /tf callback
+  // writing into a freed vector).
   spinner.stop();
+  racecar_mcl::g_harness.reset();
   ros::shutdown();
   return result;
 }
