@@ -60,8 +60,6 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
     }
   }
 
-  worker_ = std::thread([this] { WorkerLoop(); });
-
   scan_sub_ =
       nh_.subscribe("scan", 1, &Localizer::OnScan, this, ros::TransportHints().tcpNoDelay());
   odom_sub_ =
@@ -80,20 +78,27 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
   } else {
     const std::string path = settings_.map_file;
     std::lock_guard<std::mutex> lock(build_mutex_);
-    build_thread_ = std::thread([this, path] {
+    // A copy of the options: the reconfigure callback may replace options_ during the build.
+    build_thread_ = std::thread([this, path, options = options_] {
       try {
         auto grid = std::make_shared<const OccupancyGrid>(LoadMap(path));
         nav_msgs::OccupancyGrid msg;
         ToOccupancyGridMsg(*grid, settings_.map_frame, &msg);
         msg.header.stamp = ros::Time::now();
         map_pub_.publish(msg);
-        BuildAndHandOver(grid, options_, path);
+        BuildAndHandOver(grid, options, path);
       } catch (const std::exception& e) {
         ++counters_.maps_rejected;
         ROS_ERROR("racecar_mcl: cannot load map %s: %s", path.c_str(), e.what());
       }
     });
   }
+  // After the subscriptions: the worker reads odom_sub_.
+  worker_ = std::thread([this] { WorkerLoop(); });
+  // Before the reconfigure server, which may change options_ from then on.
+  ROS_INFO("racecar_mcl: %d particles, %d beams, raycaster %s, tf %s, odometry from %s",
+           options_.filter.particles, options_.scan.max_beams, options_.raycaster_method.c_str(),
+           settings_.tf_mode.c_str(), settings_.odom_source.c_str());
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<MCLConfig>>(reconfigure_mutex_, pnh_);
   {
     MCLConfig current = ToConfig(options_);
@@ -104,12 +109,18 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
   last_diag_time_ = ros::WallTime::now();
   diagnostics_timer_ = nh_.createTimer(ros::Duration(settings_.diagnostics_period),
                                        &Localizer::OnDiagnosticsTimer, this);
-  ROS_INFO("racecar_mcl: %d particles, %d beams, raycaster %s, tf %s, odometry from %s",
-           options_.filter.particles, options_.scan.max_beams, options_.raycaster_method.c_str(),
-           settings_.tf_mode.c_str(), settings_.odom_source.c_str());
 }
 
 Localizer::~Localizer() {
+  // No callback may run on the members destroyed below (the mailbox is destroyed before the
+  // subscribers): shutting each one down waits for its callback in progress.
+  reconfigure_.reset();
+  diagnostics_timer_.stop();
+  global_srv_.shutdown();
+  for (ros::Subscriber* s :
+       {&scan_sub_, &odom_sub_, &initial_pose_sub_, &map_sub_, &clicked_point_sub_}) {
+    s->shutdown();
+  }
   {
     std::lock_guard<std::mutex> lock(slot_mutex_);
     stop_ = true;
@@ -276,7 +287,8 @@ void Localizer::OnMap(const nav_msgs::OccupancyGrid::ConstPtr& msg) {
       std::lock_guard<std::mutex> lock(slot_mutex_);
       options = options_;
     }
-    BuildMapAsync(FromOccupancyGridMsg(*msg), options, "topic " + map_sub_.getTopic());
+    // Not map_sub_.getTopic(): a latched map can arrive before the constructor assigned map_sub_.
+    BuildMapAsync(FromOccupancyGridMsg(*msg), options, "topic " + nh_.resolveName("map"));
   } catch (const std::exception& e) {
     ++counters_.maps_rejected;
     ROS_ERROR("racecar_mcl: map rejected (the previous map stays in use): %s", e.what());
@@ -655,7 +667,8 @@ void Localizer::PublishFakeScan(const sensor_msgs::LaserScan& scan, const Sensor
   sensor_msgs::LaserScan fake = scan;  // same layout and frame, so RViz overlays the two
   for (int k = 0; k < n; ++k) fake.ranges[k] = fake_ranges_(k, 0);
   fake.intensities.clear();
-  fake.range_max = static_cast<float>(options_.beam.max_range);
+  // The options in force in the filter (options_ belongs to the reconfigure callback).
+  fake.range_max = static_cast<float>(core_->options().beam.max_range);
   fake_scan_pub_.publish(fake);
 }
 

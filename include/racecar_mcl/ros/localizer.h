@@ -92,7 +92,8 @@ class Localizer {
                      const std::string& source);
 
   ros::NodeHandle nh_, pnh_;
-  /// The latest accepted options (written by the reconfigure callback under slot_mutex_).
+  /// The latest accepted options (written by the reconfigure callback under slot_mutex_, read
+  /// under it; the worker uses core_->options(), the ones in force).
   LocalizerOptions options_;
   std::shared_ptr<const OccupancyGrid> grid_;  ///< the current map, for raycaster rebuilds
   RosSettings settings_;
