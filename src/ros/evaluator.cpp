@@ -59,7 +59,17 @@ Evaluator::Evaluator(ros::NodeHandle nh, ros::NodeHandle pnh)
            csv_ ? settings_.csv_file.c_str() : "");
 }
 
-Evaluator::~Evaluator() { Finish(); }
+Evaluator::~Evaluator() {
+  // Callbacks first (shutting each down waits for its callback in progress): Finish() and the
+  // member destructors must not run beside a Drain() on the manager's thread (ThreadSanitizer
+  // caught Finish() racing with OnStatus).
+  ready_timer_.stop();
+  for (ros::Subscriber* s :
+       {&estimate_sub_, &status_sub_, &truth_sub_, &odom_sub_, &initial_pose_sub_}) {
+    s->shutdown();
+  }
+  Finish();
+}
 
 void Evaluator::CheckReady(const ros::WallTimerEvent&) {
   if (estimate_sub_.getNumPublishers() == 0 || status_sub_.getNumPublishers() == 0 ||
