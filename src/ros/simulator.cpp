@@ -60,8 +60,10 @@ Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
   }
   cmd_sub_ = nh_.subscribe("cmd_vel", 10, &Simulator::OnCommand, this);
   teleport_sub_ = nh_.subscribe("sim/teleport", 2, &Simulator::OnTeleport, this);
+  // Every key before the first subscription: a latched message's callback may run at once and
+  // must not see the map being filled (ThreadSanitizer caught that).
+  for (const std::string& topic : settings_.wait_for) ready_[topic] = false;
   for (const std::string& topic : settings_.wait_for) {
-    ready_[topic] = false;
     ready_subs_.push_back(
         nh_.subscribe<std_msgs::Bool>(topic, 1, [this, topic](const std_msgs::Bool::ConstPtr& msg) {
           std::lock_guard<std::mutex> lock(ready_mutex_);
@@ -79,6 +81,10 @@ Simulator::Simulator(ros::NodeHandle nh, ros::NodeHandle pnh)
 }
 
 Simulator::~Simulator() {
+  // No callback may run on the members destroyed below (ready_ goes before ready_subs_).
+  cmd_sub_.shutdown();
+  teleport_sub_.shutdown();
+  for (ros::Subscriber& s : ready_subs_) s.shutdown();
   stop_ = true;
   if (thread_.joinable()) thread_.join();
 }
