@@ -15,6 +15,23 @@ if(MCL_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+# Sanitizers (make test-asan / make test-tsan, docs/sanitizers.md): for every target below.
+# address: AddressSanitizer + LeakSanitizer + UndefinedBehaviorSanitizer, any finding fatal;
+# thread: ThreadSanitizer. Use with RelWithDebInfo (the Makefile does) for line numbers.
+set(MCL_SANITIZE "" CACHE STRING "Sanitizer build: empty, address or thread")
+set_property(CACHE MCL_SANITIZE PROPERTY STRINGS "" address thread)
+if(MCL_SANITIZE STREQUAL "address")
+  set(MCL_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+elseif(MCL_SANITIZE STREQUAL "thread")
+  set(MCL_SANITIZE_FLAGS -fsanitize=thread)
+elseif(NOT MCL_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "MCL_SANITIZE must be empty, address or thread, not '${MCL_SANITIZE}'")
+endif()
+if(MCL_SANITIZE_FLAGS)
+  add_compile_options(${MCL_SANITIZE_FLAGS} -fno-omit-frame-pointer -g)
+  add_link_options(${MCL_SANITIZE_FLAGS})
+endif()
+
 set(ROS_COMPONENTS roscpp nodelet pluginlib tf2 tf2_ros sensor_msgs nav_msgs geometry_msgs
   std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs rosgraph_msgs rosbag)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)

@@ -5,11 +5,17 @@ export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
 
 # `NATIVE=1` builds with -march=native into its own workspace (build/ws-native).
 NATIVE ?=
+# `SANITIZE=asan` (ASan + UBSan) or `SANITIZE=tsan` (TSan) builds with the sanitizer into its
+# own workspace (build/ws-asan, build/ws-tsan): make test-asan / test-tsan, docs/sanitizers.md.
+SANITIZE ?=
+SANITIZER_asan := address
+SANITIZER_tsan := thread
 GUI ?=
-WS := build/ws$(if $(NATIVE),-native,)
-BUILD_TYPE ?= Release
+WS := build/ws$(if $(NATIVE),-native,)$(if $(SANITIZE),-$(SANITIZE),)
+BUILD_TYPE ?= $(if $(SANITIZE),RelWithDebInfo,Release)
 CMAKE_ARGS ?=
-ALL_CMAKE_ARGS := -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(if $(NATIVE),-DMCL_NATIVE=ON,) $(CMAKE_ARGS)
+ALL_CMAKE_ARGS := -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(if $(NATIVE),-DMCL_NATIVE=ON,) \
+  $(if $(SANITIZE),-DMCL_SANITIZE=$(SANITIZER_$(SANITIZE)),) $(CMAKE_ARGS)
 PKG_BUILD := $(WS)/build/racecar_mcl
 SETUP := source $(WS)/install/setup.bash
 SHARED := $(abspath ..)/shared/data/maps/stata_basement
