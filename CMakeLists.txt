@@ -222,12 +222,25 @@ if(CATKIN_ENABLE_TESTING)
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   set(ROS_TESTS localizer localizer_map_to_base topics_hz car_launch
     sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism sim_global)
+  # Sanitized code runs 2-10x slower (ThreadSanitizer the most): run_rostest.sh, the launch
+  # files' simulation rates and the test nodes scale by MCL_TEST_TIME_SCALE (docs/sanitizers.md).
+  set(ROSTEST_TIME_SCALE 1)
+  if(MCL_SANITIZE STREQUAL "address")
+    set(ROSTEST_TIME_SCALE 3)
+  elseif(MCL_SANITIZE STREQUAL "thread")
+    set(ROSTEST_TIME_SCALE 6)
+  endif()
+  math(EXPR ROSTEST_TIMEOUT "150 * ${ROSTEST_TIME_SCALE}")
   foreach(name ${ROS_TESTS})
     install(FILES test/ros/${name}.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
     add_test(NAME ros.${name}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/run_rostest.sh
         ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/${name}.test ${CMAKE_CURRENT_BINARY_DIR}/rostest)
-    set_tests_properties(ros.${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT 150)
+    set_tests_properties(ros.${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT ${ROSTEST_TIMEOUT})
+    if(MCL_SANITIZE)
+      set_tests_properties(ros.${name} PROPERTIES
+        ENVIRONMENT MCL_TEST_TIME_SCALE=${ROSTEST_TIME_SCALE})
+    endif()
   endforeach()
   # --- end of ROS tests ------------------------------------------------------------------------
 endif()

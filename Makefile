@@ -23,7 +23,8 @@ BENCH_OUT := results
 NOETIC := $(wildcard /opt/ros/noetic/setup.bash)
 ROS_ENV := $(if $(NOETIC),source /opt/ros/noetic/setup.bash &&,)
 
-.PHONY: all deps build test bench bench-global accuracy demo format clean
+.PHONY: all deps build test test-asan test-tsan sanitizer-ctest bench bench-global accuracy demo \
+  format clean
 
 all: build
 
@@ -37,6 +38,29 @@ build:
 
 test: deps build
 	@$(SETUP) && cd $(PKG_BUILD) && ctest --output-on-failure
+
+# The unit tests and the rostests under the sanitizers, each in its own workspace. Every finding
+# fails the test. The rostests' processes (Debian's uninstrumented nodelet manager, roslaunch)
+# get the sanitizer runtime by LD_PRELOAD from test/ros/run_rostest.sh, which also fails a
+# rostest when a process left a sanitizer report. docs/sanitizers.md: options, suppressions.
+SAN_DIR := $(abspath test/sanitizers)
+SAN_ENV_asan := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stack_use_after_return=1:strict_init_order=1:check_initialization_order=1 \
+  LSAN_OPTIONS=suppressions=$(SAN_DIR)/lsan.supp:print_suppressions=0 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  MCL_SANITIZER_PRELOAD=$$(g++ -print-file-name=libasan.so)
+SAN_ENV_tsan := TSAN_OPTIONS=suppressions=$(SAN_DIR)/tsan.supp:second_deadlock_stack=1:history_size=4:ignore_noninstrumented_modules=1 \
+  MCL_SANITIZER_PRELOAD=$$(g++ -print-file-name=libtsan.so)
+CTEST_ARGS ?=
+
+test-asan: deps
+	@$(MAKE) --no-print-directory SANITIZE=asan build sanitizer-ctest
+
+test-tsan: deps
+	@$(MAKE) --no-print-directory SANITIZE=tsan build sanitizer-ctest
+
+sanitizer-ctest:
+	@test -n "$(SANITIZE)" || { echo "sanitizer-ctest: run make test-asan or make test-tsan"; exit 1; }
+	@$(SETUP) && cd $(PKG_BUILD) && $(SAN_ENV_$(SANITIZE)) ctest --output-on-failure $(CTEST_ARGS)
 
 bench: build
 	@mkdir -p $(BENCH_OUT)

@@ -4,6 +4,7 @@
 #include <geometry_msgs/Pose.h>
 #include <ros/ros.h>
 
+#include <cstdlib>
 #include <functional>
 
 #include "racecar_mcl/core/pose2.h"
@@ -11,9 +12,20 @@
 namespace racecar_mcl {
 namespace rostest_util {
 
-/// Polls `done` every 20 ms for up to `timeout` s of wall time (sim time may not run).
+/// The environment's MCL_TEST_TIME_SCALE (1 when unset or not a number >= 1): how much slower
+/// than usual the code runs. make test-asan / test-tsan set it (sanitizers slow code 2-10x);
+/// test/ros/run_rostest.sh scales the <test> time-limits by it, WaitFor its timeouts. What a
+/// test asserts about timing (rates, convergence in sim time) is not scaled.
+inline double TimeScale() {
+  const char* s = std::getenv("MCL_TEST_TIME_SCALE");
+  const double v = s != nullptr ? std::atof(s) : 1.0;
+  return v >= 1.0 ? v : 1.0;
+}
+
+/// Polls `done` every 20 ms for up to `timeout` s of wall time (sim time may not run), times
+/// TimeScale().
 inline bool WaitFor(const std::function<bool()>& done, double timeout) {
-  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout);
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(timeout * TimeScale());
   while (ros::ok() && ros::WallTime::now() < end) {
     if (done()) return true;
     ros::WallDuration(0.02).sleep();
