@@ -23,8 +23,7 @@ BENCH_OUT := results
 NOETIC := $(wildcard /opt/ros/noetic/setup.bash)
 ROS_ENV := $(if $(NOETIC),source /opt/ros/noetic/setup.bash &&,)
 
-.PHONY: all deps build test test-asan test-tsan sanitizer-ctest bench bench-global accuracy demo \
-  format clean
+.PHONY: all deps build test bench bench-global accuracy demo format clean
 
 all: build
 
@@ -51,6 +50,7 @@ SAN_ENV_asan := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:det
 SAN_ENV_tsan := TSAN_OPTIONS=suppressions=$(SAN_DIR)/tsan.supp:second_deadlock_stack=1:history_size=4:ignore_noninstrumented_modules=1 \
   MCL_SANITIZER_PRELOAD=$$(g++ -print-file-name=libtsan.so)
 CTEST_ARGS ?=
+.PHONY: test-asan test-tsan sanitizer-ctest
 
 test-asan: deps
 	@$(MAKE) --no-print-directory SANITIZE=asan build sanitizer-ctest
