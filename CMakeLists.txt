@@ -15,6 +15,23 @@ if(MCL_NATIVE)
   add_compile_options(-march=native)
 endif()
 
+# Sanitizers (make test-asan / make test-tsan, docs/sanitizers.md): for every target below.
+# address: AddressSanitizer + LeakSanitizer + UndefinedBehaviorSanitizer, any finding fatal;
+# thread: ThreadSanitizer. Use with RelWithDebInfo (the Makefile does) for line numbers.
+set(MCL_SANITIZE "" CACHE STRING "Sanitizer build: empty, address or thread")
+set_property(CACHE MCL_SANITIZE PROPERTY STRINGS "" address thread)
+if(MCL_SANITIZE STREQUAL "address")
+  set(MCL_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+elseif(MCL_SANITIZE STREQUAL "thread")
+  set(MCL_SANITIZE_FLAGS -fsanitize=thread)
+elseif(NOT MCL_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "MCL_SANITIZE must be empty, address or thread, not '${MCL_SANITIZE}'")
+endif()
+if(MCL_SANITIZE_FLAGS)
+  add_compile_options(${MCL_SANITIZE_FLAGS} -fno-omit-frame-pointer -g)
+  add_link_options(${MCL_SANITIZE_FLAGS})
+endif()
+
 set(ROS_COMPONENTS roscpp nodelet pluginlib tf2 tf2_ros sensor_msgs nav_msgs geometry_msgs
   std_msgs std_srvs diagnostic_msgs dynamic_reconfigure tf2_msgs rosgraph_msgs rosbag)
 find_package(catkin REQUIRED COMPONENTS ${ROS_COMPONENTS} message_generation)
@@ -224,12 +241,25 @@ if(CATKIN_ENABLE_TESTING)
     sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism sim_global
     bad_input)
   install(FILES test/ros/bad_input.yaml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
+  # Sanitized code runs 2-10x slower (ThreadSanitizer the most): run_rostest.sh, the launch
+  # files' simulation rates and the test nodes scale by MCL_TEST_TIME_SCALE (docs/sanitizers.md).
+  set(ROSTEST_TIME_SCALE 1)
+  if(MCL_SANITIZE STREQUAL "address")
+    set(ROSTEST_TIME_SCALE 3)
+  elseif(MCL_SANITIZE STREQUAL "thread")
+    set(ROSTEST_TIME_SCALE 6)
+  endif()
+  math(EXPR ROSTEST_TIMEOUT "150 * ${ROSTEST_TIME_SCALE}")
   foreach(name ${ROS_TESTS})
     install(FILES test/ros/${name}.test DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
     add_test(NAME ros.${name}
       COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/run_rostest.sh
         ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/${name}.test ${CMAKE_CURRENT_BINARY_DIR}/rostest)
-    set_tests_properties(ros.${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT 150)
+    set_tests_properties(ros.${name} PROPERTIES RUN_SERIAL TRUE TIMEOUT ${ROSTEST_TIMEOUT})
+    if(MCL_SANITIZE)
+      set_tests_properties(ros.${name} PROPERTIES
+        ENVIRONMENT MCL_TEST_TIME_SCALE=${ROSTEST_TIME_SCALE})
+    endif()
   endforeach()
   # --- end of ROS tests ------------------------------------------------------------------------
 endif()

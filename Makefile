@@ -5,11 +5,17 @@ export PATH := /usr/bin:/bin:/usr/sbin:/sbin:$(PATH)
 
 # `NATIVE=1` builds with -march=native into its own workspace (build/ws-native).
 NATIVE ?=
+# `SANITIZE=asan` (ASan + UBSan) or `SANITIZE=tsan` (TSan) builds with the sanitizer into its
+# own workspace (build/ws-asan, build/ws-tsan): make test-asan / test-tsan, docs/sanitizers.md.
+SANITIZE ?=
+SANITIZER_asan := address
+SANITIZER_tsan := thread
 GUI ?=
-WS := build/ws$(if $(NATIVE),-native,)
-BUILD_TYPE ?= Release
+WS := build/ws$(if $(NATIVE),-native,)$(if $(SANITIZE),-$(SANITIZE),)
+BUILD_TYPE ?= $(if $(SANITIZE),RelWithDebInfo,Release)
 CMAKE_ARGS ?=
-ALL_CMAKE_ARGS := -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(if $(NATIVE),-DMCL_NATIVE=ON,) $(CMAKE_ARGS)
+ALL_CMAKE_ARGS := -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) $(if $(NATIVE),-DMCL_NATIVE=ON,) \
+  $(if $(SANITIZE),-DMCL_SANITIZE=$(SANITIZER_$(SANITIZE)),) $(CMAKE_ARGS)
 PKG_BUILD := $(WS)/build/racecar_mcl
 SETUP := source $(WS)/install/setup.bash
 SHARED := $(abspath ..)/shared/data/maps/stata_basement
@@ -31,6 +37,30 @@ build:
 
 test: deps build
 	@$(SETUP) && cd $(PKG_BUILD) && ctest --output-on-failure
+
+# The unit tests and the rostests under the sanitizers, each in its own workspace. Every finding
+# fails the test. The rostests' processes (Debian's uninstrumented nodelet manager, roslaunch)
+# get the sanitizer runtime by LD_PRELOAD from test/ros/run_rostest.sh, which also fails a
+# rostest when a process left a sanitizer report. docs/sanitizers.md: options, suppressions.
+SAN_DIR := $(abspath test/sanitizers)
+SAN_ENV_asan := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stack_use_after_return=1:strict_init_order=1:check_initialization_order=1 \
+  LSAN_OPTIONS=suppressions=$(SAN_DIR)/lsan.supp:print_suppressions=0 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  MCL_SANITIZER_PRELOAD=$$(g++ -print-file-name=libasan.so)
+SAN_ENV_tsan := TSAN_OPTIONS=suppressions=$(SAN_DIR)/tsan.supp:second_deadlock_stack=1:history_size=4:ignore_noninstrumented_modules=1 \
+  MCL_SANITIZER_PRELOAD=$$(g++ -print-file-name=libtsan.so)
+CTEST_ARGS ?=
+.PHONY: test-asan test-tsan sanitizer-ctest
+
+test-asan: deps
+	@$(MAKE) --no-print-directory SANITIZE=asan build sanitizer-ctest
+
+test-tsan: deps
+	@$(MAKE) --no-print-directory SANITIZE=tsan build sanitizer-ctest
+
+sanitizer-ctest:
+	@test -n "$(SANITIZE)" || { echo "sanitizer-ctest: run make test-asan or make test-tsan"; exit 1; }
+	@$(SETUP) && cd $(PKG_BUILD) && $(SAN_ENV_$(SANITIZE)) ctest --output-on-failure $(CTEST_ARGS)
 
 bench: build
 	@mkdir -p $(BENCH_OUT)

@@ -229,6 +229,11 @@ class Harness {
     initial_pose_pub_.publish(p);
   }
   void PublishMap(const nav_msgs::OccupancyGrid& m) { map_pub_.publish(m); }
+  /// The localizer is connected to what this node publishes (a message sent before that is lost).
+  bool Connected() {
+    return scan_pub_.getNumSubscribers() > 0 && odom_pub_.getNumSubscribers() > 0 &&
+           initial_pose_pub_.getNumSubscribers() > 0;
+  }
   void StartSimulator() {
     std_msgs::Bool go;
     go.data = true;
@@ -432,6 +437,7 @@ TEST(BadInput, NoEstimateBeforeTheMap) {
   ros::ServiceClient global =
       g->nh().serviceClient<std_srvs::Empty>("/particle_filter/global_localization");
   ASSERT_TRUE(global.waitForExistence(ros::Duration(kWall)));
+  ASSERT_TRUE(WaitFor([] { return g->Connected(); }, kWall)) << "the localizer does not subscribe";
   // Scans, odometry, a global-localization request and an initial pose, all before any map.
   for (int k = 0; k < 5; ++k) {
     sensor_msgs::LaserScan s;
