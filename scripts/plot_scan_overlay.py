@@ -32,70 +32,10 @@ import os
 import sys
 
 import numpy as np
-import yaml
+
+import map_io
 
 NEAR_CELLS = 2.0  # an end point agrees if its cell is within this many cells of an occupied one
-
-
-def read_pgm(path):
-    """Reads a binary (P5) PGM with 8-bit samples.
-
-    Args:
-        path: file path.
-
-    Returns:
-        uint8 array [row, column], row 0 at the top of the image.
-    """
-    with open(path, "rb") as f:
-        data = f.read()
-    tokens, pos = [], 0
-    while len(tokens) < 4:
-        while data[pos:pos + 1].isspace():
-            pos += 1
-        if data[pos:pos + 1] == b"#":
-            pos = data.index(b"\n", pos) + 1
-            continue
-        start = pos
-        while not data[pos:pos + 1].isspace():
-            pos += 1
-        tokens.append(data[start:pos])
-    if tokens[0] != b"P5":
-        raise ValueError(f"{path}: not a binary PGM (P5)")
-    width, height, maxval = (int(t) for t in tokens[1:])
-    if maxval > 255:
-        raise ValueError(f"{path}: 16-bit PGM not supported")
-    pixels = np.frombuffer(data, dtype=np.uint8, count=width * height, offset=pos + 1)
-    return pixels.reshape(height, width)
-
-
-def load_map(yaml_path):
-    """Loads a map_server map and classifies its cells as map_server does (trinary).
-
-    Args:
-        yaml_path: the map's yaml.
-
-    Returns:
-        dict: "occupied" and "free" bool arrays [row, column] with row 0 at the largest y
-        (image orientation), "resolution" [m], "origin" (x, y) of the lower-left corner [m].
-    """
-    with open(yaml_path) as f:
-        meta = yaml.safe_load(f)
-    image = os.path.join(os.path.dirname(os.path.abspath(yaml_path)), meta["image"])
-    if image.lower().endswith(".pgm"):
-        pixels = read_pgm(image).astype(float)
-    else:
-        import matplotlib.image as mpimg
-        img = mpimg.imread(image)
-        if img.ndim == 3:
-            img = img[..., :3].mean(axis=2)
-        pixels = img * 255.0 if img.max() <= 1.0 else img.astype(float)
-    p = pixels / 255.0 if meta.get("negate", 0) else (255.0 - pixels) / 255.0
-    if float(meta.get("origin", [0, 0, 0])[2]) != 0.0:
-        raise ValueError(f"{yaml_path}: rotated map origins are not supported")
-    return {"occupied": p > float(meta["occupied_thresh"]),
-            "free": p < float(meta["free_thresh"]),
-            "resolution": float(meta["resolution"]),
-            "origin": (float(meta["origin"][0]), float(meta["origin"][1]))}
 
 
 def dilate(mask, radius):
@@ -358,7 +298,7 @@ def main(argv=None):
     if args.every < 1:
         parser.error("--every must be >= 1")
 
-    m = load_map(args.map)
+    m = map_io.load_trinary(args.map)
     t_est, poses = read_tum(args.estimate)
     scans, laser = read_bag(args.bag, args.scan_topic, args.every)
     if args.laser_offset is not None:

@@ -35,6 +35,8 @@ import time
 import numpy as np
 import yaml
 
+import map_io
+
 WARMUP_S = 600.0  # [s] sim time before memory and latency baselines are taken
 RSS_GROWTH_LIMIT = 0.10  # end vs. after-warm-up resident memory
 LATENCY_GROWTH_LIMIT = 1.5  # last vs. first window's median update time, after warm-up
@@ -53,42 +55,14 @@ def free_port():
         return s.getsockname()[1]
 
 
-def read_pgm(path):
-    """A binary (P5) PGM as a numpy array of uint8, row 0 at the top."""
-    with open(path, "rb") as f:
-        data = f.read()
-    fields, pos = [], 0
-    while len(fields) < 4:
-        while data[pos:pos + 1].isspace():
-            pos += 1
-        if data[pos:pos + 1] == b"#":
-            pos = data.index(b"\n", pos) + 1
-            continue
-        end = pos
-        while not data[end:end + 1].isspace():
-            end += 1
-        fields.append(data[pos:end])
-        pos = end
-    if fields[0] != b"P5" or int(fields[3]) > 255:
-        raise ValueError("%s: only 8-bit binary PGM is supported" % path)
-    width, height = int(fields[1]), int(fields[2])
-    pixels = np.frombuffer(data[pos + 1:pos + 1 + width * height], dtype=np.uint8)
-    return pixels.reshape(height, width)
-
-
 def load_cells(yaml_path):
-    """map_server's trinary interpretation: (cells bottom row first, resolution, origin)."""
-    with open(yaml_path) as f:
-        meta = yaml.safe_load(f)
-    image = meta["image"]
-    if not os.path.isabs(image):
-        image = os.path.join(os.path.dirname(os.path.abspath(yaml_path)), image)
-    pixels = read_pgm(image).astype(np.float64)
-    p = pixels / 255.0 if meta.get("negate", 0) else (255.0 - pixels) / 255.0
-    cells = np.full(p.shape, -1, dtype=np.int8)
-    cells[p > meta["occupied_thresh"]] = 100
-    cells[p < meta["free_thresh"]] = 0
-    return np.flipud(cells), float(meta["resolution"]), meta["origin"]
+    """map_server's trinary cells of a map (bottom row first, as nav_msgs/OccupancyGrid has
+    them), its resolution [m] and origin [x, y, yaw]."""
+    m = map_io.load_trinary(yaml_path)
+    cells = np.full(m["occupied"].shape, -1, dtype=np.int8)
+    cells[m["occupied"]] = 100
+    cells[m["free"]] = 0
+    return np.flipud(cells), m["resolution"], [m["origin"][0], m["origin"][1], 0.0]
 
 
 def with_obstacles(cells, count, size, rng, keep_clear):

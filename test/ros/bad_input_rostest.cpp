@@ -324,12 +324,7 @@ class Harness {
     for (const auto& st : m->status) {
       if (st.name != kLocalizer) continue;
       Diagnostics d;
-      for (const auto& kv : st.values) {
-        try {
-          d.values[kv.key] = std::stod(kv.value);
-        } catch (const std::exception&) {
-        }
-      }
+      d.values = rostest_util::NumericValues(st);
       std::lock_guard<std::mutex> lock(mutex_);
       d.count = diagnostics_.count + 1;
       diagnostics_ = d;

@@ -226,12 +226,7 @@ class Harness {
       Diagnostics d;
       d.message = st.message;
       d.publisher = event.getPublisherName();
-      for (const auto& kv : st.values) {
-        try {
-          d.values[kv.key] = std::stod(kv.value);
-        } catch (const std::exception&) {
-        }
-      }
+      d.values = rostest_util::NumericValues(st);
       std::lock_guard<std::mutex> lock(mutex_);
       d.count = diagnostics_.count + 1;
       diagnostics_ = d;

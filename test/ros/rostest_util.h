@@ -1,11 +1,15 @@
 // Helpers shared by the rostest checkers (localizer_rostest, sim_rostest, global_rostest).
 #pragma once
 
+#include <diagnostic_msgs/DiagnosticStatus.h>
 #include <geometry_msgs/Pose.h>
 #include <ros/ros.h>
 
 #include <cstdlib>
 #include <functional>
+#include <map>
+#include <stdexcept>
+#include <string>
 
 #include "racecar_mcl/core/pose2.h"
 
@@ -31,6 +35,18 @@ inline bool WaitFor(const std::function<bool()>& done, double timeout) {
     ros::WallDuration(0.02).sleep();
   }
   return done();
+}
+
+/// The values of a diagnostic status that are numbers, by key.
+inline std::map<std::string, double> NumericValues(const diagnostic_msgs::DiagnosticStatus& st) {
+  std::map<std::string, double> out;
+  for (const auto& kv : st.values) {
+    try {
+      out[kv.key] = std::stod(kv.value);
+    } catch (const std::exception&) {
+    }
+  }
+  return out;
 }
 
 /// x, y and yaw of a pose message.
