@@ -49,8 +49,8 @@ struct GridCase {
   int method = 0;
   bool unknown_free = false;
   int theta_bins = 36;
-  // [cm]: -1 and 0 are invalid. Options are configuration: kept realistic, since a positive
-  // max_range of 1e-302 m (valid by RaycasterOptions::Validate) turns into 0 in the float tables.
+  // [cm]: below 10 cm is refused (RaycasterOptions: [0.1, 1e4] m, since a positive 1e-302 m
+  // turned into 0 in the float tables). Options are configuration: kept in a realistic range.
   int max_range_cm = 500;
   double lut_max_memory_mb = 64.0;
   std::vector<float> poses;   // (x, y, theta) triples [m, rad]

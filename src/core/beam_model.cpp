@@ -30,8 +30,9 @@ void BeamModelOptions::Validate() const {
           sigma_hit);
   Require(std::isfinite(lambda_short) && lambda_short > 0.0,
           "lambda_short must be finite and > 0 [1/m]", lambda_short);
-  Require(std::isfinite(max_range) && max_range > 0.0, "max_range must be finite and > 0 [m]",
-          max_range);
+  // No lidar measures less than 10 cm or more than 10 km; outside that the float tables
+  // underflow (a fuzzed 1e-302 m made the bin width 0).
+  Require(max_range >= 0.1 && max_range <= 1e4, "max_range must be in [0.1, 1e4] m", max_range);
   Require(table_size >= 10 && table_size <= 4000, "table_size must be in [10, 4000]", table_size);
   Require(std::isfinite(squash) && squash > 0.0, "squash must be finite and > 0", squash);
 }

@@ -13,8 +13,8 @@
 namespace racecar_mcl {
 
 void RaycasterOptions::Validate() const {
-  if (!(std::isfinite(max_range) && max_range > 0.0)) {
-    throw std::invalid_argument("raycaster max_range must be finite and > 0 [m], got " +
+  if (!(max_range >= 0.1 && max_range <= 1e4)) {  // as BeamModelOptions: any real lidar
+    throw std::invalid_argument("raycaster max_range must be in [0.1, 1e4] m, got " +
                                 std::to_string(max_range));
   }
   if (theta_bins < 4 || theta_bins > 4096 || theta_bins % 2 != 0) {

@@ -33,6 +33,10 @@ TEST(BeamModelOptions, RejectsBadValues) {
   bad([](BeamModelOptions& o) { o.sigma_hit = -1.0; });
   bad([](BeamModelOptions& o) { o.lambda_short = 0.0; });
   bad([](BeamModelOptions& o) { o.max_range = 0.0; });
+  bad([](BeamModelOptions& o) { o.max_range = 1e-302; });  // found by fuzzing: tables of zeros
+  bad([](BeamModelOptions& o) { o.max_range = 0.05; });
+  bad([](BeamModelOptions& o) { o.max_range = 1e5; });
+  bad([](BeamModelOptions& o) { o.max_range = std::nan(""); });
   bad([](BeamModelOptions& o) { o.table_size = 1; });
   bad([](BeamModelOptions& o) { o.table_size = 100000; });
   bad([](BeamModelOptions& o) { o.squash = 0.0; });

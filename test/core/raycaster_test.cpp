@@ -106,7 +106,7 @@ std::vector<double> Errors(const Raycaster& caster, const std::vector<Query>& qu
 
 TEST(RaycasterOptions, RejectsBadValues) {
   auto grid = Room(20, 20).Grid();
-  for (double r : {0.0, -1.0, std::nan(""), double{INFINITY}}) {
+  for (double r : {0.0, -1.0, std::nan(""), double{INFINITY}, 1e-302, 0.05, 1e5}) {
     RaycasterOptions o;
     o.max_range = r;
     EXPECT_THROW(MakeRaycaster("bresenham", grid, o), std::invalid_argument) << r;

@@ -18,7 +18,7 @@ namespace racecar_mcl {
 
 /// Options shared by all raycasters (a method ignores what it does not use).
 struct RaycasterOptions {
-  double max_range = 10.0;  ///< [m], > 0. Ranges are clipped to it.
+  double max_range = 10.0;  ///< [m], in [0.1, 1e4]. Ranges are clipped to it.
   UnknownPolicy unknown = UnknownPolicy::kOccupied;
   /// Heading discretisation of cddt, pcddt and lut over the full circle (RangeLibc's
   /// theta_discretization); even, in [4, 4096]. 108 bins are 3.33 degrees wide.
