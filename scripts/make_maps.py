@@ -18,6 +18,8 @@ import os
 
 import numpy as np
 
+from map_io import dilate
+
 FREE, UNKNOWN, WALL = 254, 205, 0
 RESOLUTION = 0.05  # metres per cell, as the Stata basement maps
 WALL_CELLS = 3  # wall thickness in cells (a disk dilation radius)
@@ -80,18 +82,6 @@ class Canvas:
         img[self.solid] = WALL
         img[free] = FREE
         return img
-
-
-def dilate(mask, radius):
-    """Binary dilation by a disk of `radius` cells."""
-    h, w = mask.shape
-    padded = np.pad(mask, radius)
-    out = np.zeros_like(mask)
-    for dj in range(-radius, radius + 1):
-        for di in range(-radius, radius + 1):
-            if di * di + dj * dj <= radius * radius:
-                out |= padded[radius + dj:radius + dj + h, radius + di:radius + di + w]
-    return out
 
 
 def densify(corners, spacing):

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Reads and writes occupancy maps as map_server pairs (PGM + yaml), shared by the map scripts."""
 
+import math
 import os
 
 import numpy as np
@@ -89,3 +90,25 @@ def load_trinary(yaml_path):
             "free": p < float(meta["free_thresh"]),
             "resolution": float(meta["resolution"]),
             "origin": (float(meta["origin"][0]), float(meta["origin"][1]))}
+
+
+def dilate(mask, radius):
+    """Marks every cell within RADIUS cells (Euclidean, centre to centre) of a set cell.
+
+    Args:
+        mask: bool array.
+        radius: in cells, >= 0.
+
+    Returns:
+        bool array of mask's shape.
+    """
+    r = int(math.floor(radius))
+    h, w = mask.shape
+    padded = np.zeros((h + 2 * r, w + 2 * r), dtype=bool)
+    padded[r:r + h, r:r + w] = mask
+    out = np.zeros_like(mask)
+    for dr in range(-r, r + 1):
+        for dc in range(-r, r + 1):
+            if dr * dr + dc * dc <= radius * radius:
+                out |= padded[r + dr:r + dr + h, r + dc:r + dc + w]
+    return out

@@ -38,28 +38,6 @@ import map_io
 NEAR_CELLS = 2.0  # an end point agrees if its cell is within this many cells of an occupied one
 
 
-def dilate(mask, radius):
-    """Marks every cell within RADIUS cells (Euclidean, centre to centre) of a set cell.
-
-    Args:
-        mask: bool array.
-        radius: in cells, >= 0.
-
-    Returns:
-        bool array of mask's shape.
-    """
-    r = int(math.floor(radius))
-    h, w = mask.shape
-    padded = np.zeros((h + 2 * r, w + 2 * r), dtype=bool)
-    padded[r:r + h, r:r + w] = mask
-    out = np.zeros_like(mask)
-    for dr in range(-r, r + 1):
-        for dc in range(-r, r + 1):
-            if dr * dr + dc * dc <= radius * radius:
-                out |= padded[r + dr:r + dr + h, r + dc:r + dc + w]
-    return out
-
-
 def world_to_cell(points, resolution, origin, height):
     """Map cells (row, column) of world points, row 0 at the top.
 
@@ -321,7 +299,7 @@ def main(argv=None):
         print("plot_scan_overlay: no scan within --max-gap of the estimate", file=sys.stderr)
         return 1
     points, times = np.concatenate(chunks), np.concatenate(times)
-    near = dilate(m["occupied"], NEAR_CELLS)
+    near = map_io.dilate(m["occupied"], NEAR_CELLS)
     ok = agreement_mask(points, near, m["resolution"], m["origin"])
     agree = float(ok.mean()) if len(ok) else float("nan")
     zoom = args.zoom or busiest_window(points, 16.0)

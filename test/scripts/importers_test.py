@@ -886,12 +886,12 @@ class PlotScanOverlayTest(TempDirTest):
     def test_dilate(self):
         mask = np.zeros((9, 9), dtype=bool)
         mask[4, 4] = True
-        near = plot_scan_overlay.dilate(mask, 2.0)
+        near = map_io.dilate(mask, 2.0)
         self.assertEqual(int(near.sum()), 13)  # the disk of radius 2 cells
         self.assertTrue(near[4, 6] and near[2, 4] and near[5, 5])
         self.assertFalse(near[6, 6] or near[4, 7])
         mask[0, 0] = True  # at the border: no wrap-around
-        near = plot_scan_overlay.dilate(mask, 2.0)
+        near = map_io.dilate(mask, 2.0)
         self.assertFalse(near[8, 8] or near[0, 8])
 
     def test_cells_and_agreement(self):
