@@ -36,6 +36,7 @@ import numpy as np
 import yaml
 
 import map_io
+import mcl_report
 
 WARMUP_S = 600.0  # [s] sim time before memory and latency baselines are taken
 RSS_GROWTH_LIMIT = 0.10  # end vs. after-warm-up resident memory
@@ -338,23 +339,14 @@ def main():
         except subprocess.TimeoutExpired:
             os.killpg(os.getpgid(launch.pid), signal.SIGKILL)
 
-    # Kidnap recoveries from /sim/pose_error.
-    errors = state["errors"]
+    # Kidnap recoveries from /sim/pose_error: mcl_report's convergence time (errors held below
+    # the thresholds for RECOVER_HOLD) within RECOVER_LIMIT after each kidnapping.
+    err = np.array(state["errors"], dtype=float).reshape(-1, 3)  # stamp, distance, |yaw|
     for kn in kidnaps:
-        good_since, found = None, None
-        for (ts, dist, yaw) in errors:
-            if ts <= kn["abs_t"]:
-                continue
-            if ts > kn["abs_t"] + RECOVER_LIMIT + RECOVER_HOLD:
-                break
-            if dist < RECOVER_XY and yaw < RECOVER_YAW:
-                good_since = ts if good_since is None else good_since
-                if ts - good_since >= RECOVER_HOLD:
-                    found = good_since - kn["abs_t"]
-                    break
-            else:
-                good_since = None
-        kn["recover_s"] = found
+        sel = (err[:, 0] > kn["abs_t"]) & (err[:, 0] <= kn["abs_t"] + RECOVER_LIMIT + RECOVER_HOLD)
+        at = mcl_report.converge_time(err[sel, 0], err[sel, 1], err[sel, 2], RECOVER_XY,
+                                      RECOVER_YAW, RECOVER_HOLD)
+        kn["recover_s"] = None if at is None else at - kn["abs_t"]
     recovered = [k["recover_s"] for k in kidnaps if k["recover_s"] is not None]
 
     after_warmup = [r for r in rows if r["sim_s"] >= WARMUP_S]
@@ -379,7 +371,7 @@ def main():
         "map_swaps": swaps,
         "maps_installed": rows[-1]["maps_installed"] if rows else None,
         "poses": state["poses"], "non_finite_poses": state["non_finite"],
-        "pose_error_p95_m": round(quantile([e[1] for e in errors], 0.95), 3),
+        "pose_error_p95_m": round(quantile(err[:, 1], 0.95), 3),
     }
     failures = []
     if manager_lost:
