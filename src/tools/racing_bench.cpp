@@ -30,6 +30,7 @@ constexpr double kLostDistance = 1.0;
 
 struct Errors {
   std::vector<double> xy, cross, yaw;
+  std::vector<sim::EvaluationRow> rows;  // kept only with --trace
   int scans = 0, deskewed = 0;
   double update_ms = 0.0;
 };
@@ -46,6 +47,7 @@ struct Setup {
   std::shared_ptr<const core::MapBundle> bundle;
   sim::OdometryCondition odometry = sim::OdometryCondition::kGaussian;
   double seconds = 20.0;
+  bool trace = false;
 };
 
 /// One simulated race; the localizers (deskew on, off) see the same scans and odometry: the
@@ -104,6 +106,19 @@ void Race(const Setup& setup, double speed, sim::SlipCondition slip, uint64_t se
       l.errors.yaw.push_back(std::abs(e.theta));
       ++l.errors.scans;
       l.errors.deskewed += r.deskewed;
+      if (setup.trace) {
+        sim::EvaluationRow row;
+        row.t = stamp;
+        row.stamp = stamp;
+        row.truth = truth;
+        row.estimate = c.estimate().mean;
+        row.odom = at_stamp;
+        row.ess = r.ess;
+        row.particles = static_cast<double>(c.filter().size());
+        row.update_ms = (bench::Now() - t0) * 1e3;
+        row.agreement = std::nan("");
+        l.errors.rows.push_back(row);
+      }
     }
   }
 }
@@ -121,6 +136,12 @@ double ParseNumber(const std::string& flag, const std::string& text) {
     throw tools::UsageError("--" + flag + ": '" + text + "' is not a number");
   }
   return v;
+}
+
+/// "maps/raceway.yaml" -> "raceway".
+std::string MapStem(const std::string& path) {
+  std::string stem = path.substr(path.find_last_of('/') + 1);
+  return stem.substr(0, stem.find('.'));
 }
 
 double Rmse(const std::vector<double>& v) {
@@ -181,6 +202,7 @@ int Bench(const tools::CommandLine& cli) {
   setup.bundle = core::BuildMapBundle(setup.grid, setup.options);
   setup.odometry = odometry;
   setup.seconds = cli.Get<double>("seconds");
+  setup.trace = cli.Given("trace");
   std::ofstream out;
   if (cli.Given("out")) {
     out.open(cli.Get<std::string>("out"));
@@ -220,6 +242,16 @@ int Bench(const tools::CommandLine& cli) {
           j.Add("scans", e.scans).Add("deskewed", e.deskewed).Add("update_ms_mean", ms);
           j.Add("cpu", bench::CpuName());
           if (out) out << j.str() << "\n";
+          if (setup.trace) {
+            char name[128];
+            std::snprintf(name, sizeof(name), "/%s_%g_%s_%d_deskew_%s.csv", MapStem(map).c_str(),
+                          speed, sim::ToString(slip), seed, modes[k]);
+            const std::string path = cli.Get<std::string>("trace") + name;
+            std::ofstream csv(path);
+            if (!csv) throw std::runtime_error("cannot write " + path);
+            csv << sim::EvaluationCsvHeader();
+            for (const sim::EvaluationRow& row : e.rows) csv << sim::FormatEvaluationRow(row);
+          }
           std::printf("%s\n", j.str().c_str());
         }
       }
@@ -254,6 +286,8 @@ int main(int argc, char** argv) {
       "seeds", tools::Text("1", "LIST"), "simulator seeds")("seconds", tools::Number(15.0),
                                                             "[s] of sim time per run")(
       "odometry-noise", tools::Text("gaussian", "NAME"), "none | gaussian | drift, besides slip")(
-      "out", tools::Optional("FILE"), "also write the JSON lines there");
+      "out", tools::Optional("FILE"), "also write the JSON lines there")(
+      "trace", tools::Optional("DIR"),
+      "also write each run's per-scan CSV there (mcl_replay's columns; scripts/mcl_report.py)");
   return tools::Main(&cli, Bench, argc, argv);
 }
