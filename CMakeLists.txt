@@ -326,7 +326,7 @@ if(CATKIN_ENABLE_TESTING)
     RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
   set(ROS_TESTS localizer localizer_map_to_base topics_hz car_launch
     sim_localize_none sim_localize_gaussian sim_localize_drift sim_determinism sim_global
-    sim_kidnap sim_switch_models sim_localize_likelihood_field amcl_example bad_input)
+    sim_kidnap sim_switch_models sim_localize_likelihood_field sim_racing amcl_example bad_input)
   install(FILES test/ros/bad_input.yaml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/test/ros)
   # Sanitized code runs 2-10x slower (ThreadSanitizer the most): run_rostest.sh, the launch
   # files' simulation rates and the test nodes scale by MCL_TEST_TIME_SCALE (docs/sanitizers.md).

@@ -108,11 +108,20 @@ void LoadLocalizerOptions(const ParamSource& params, LocalizerOptions* options) 
 
 void LoadLocalizerOptions(const std::string& file, const std::string& command_line,
                           const std::string& overrides, LocalizerOptions* options) {
+  LoadLocalizerOptions(file, "", command_line, overrides, options);
+}
+
+void LoadLocalizerOptions(const std::string& file, const std::string& file_overrides,
+                          const std::string& command_line, const std::string& overrides,
+                          LocalizerOptions* options) {
   const YamlParams base =
       file.empty() ? YamlParams::FromText("", "the defaults") : YamlParams(file);
+  const YamlParams second = file_overrides.empty() ? YamlParams::FromText("", "no overrides file")
+                                                   : YamlParams(file_overrides);
   const YamlParams command = YamlParams::FromText(command_line, "the command line");
   const YamlParams set = YamlParams::FromText(overrides, "--set");
-  LoadLocalizerOptions(LayeredParams(set, LayeredParams(command, base)), options);
+  LoadLocalizerOptions(LayeredParams(set, LayeredParams(command, LayeredParams(second, base))),
+                       options);
 }
 
 std::shared_ptr<const MapBundle> BuildMapBundle(std::shared_ptr<const OccupancyGrid> grid,

@@ -214,7 +214,9 @@ void Simulator::Run() {
     }
     std::lock_guard<std::mutex> lock(sim_mutex_);
     PublishTick();
-    if (scan_next) pending_scan_ = StampOf(sim_->tick());
+    // The scan's own stamp (its first beam: earlier than this tick with a sweeping lidar), the
+    // one the localizer's status answers with.
+    if (scan_next) pending_scan_ = StampOf(sim_->scan_tick());
     if (settings_.duration > 0.0 && sim_->time() >= settings_.duration) {
       finished = true;
       ROS_INFO("racecar_mcl simulator: %.1f s of sim time done; holding the last state",

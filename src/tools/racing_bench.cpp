@@ -195,6 +195,7 @@ int Bench(const tools::CommandLine& cli) {
   const std::string map = cli.Get<std::string>("map");
   Setup setup;
   core::LoadLocalizerOptions(cli.Get<std::string>("params"),
+                             cli.Given("overrides") ? cli.Get<std::string>("overrides") : "",
                              "particles: " + std::to_string(cli.Get<int>("particles")),
                              cli.Get<std::string>("set"), &setup.options);
   setup.grid = std::make_shared<const core::OccupancyGrid>(core::LoadMap(map));
@@ -279,7 +280,10 @@ int main(int argc, char** argv) {
       "--seeds 1,2,3 --seconds 60.");
   cli.flags()("map", tools::Text("maps/raceway.yaml", "FILE"), "track map yaml with a route")(
       "params", tools::Text("cfg/sim.yaml", "FILE"), "localizer parameter yaml")(
-      "set", tools::Text("", "YAML"), "parameter overrides, e.g. \"{motion_model: slip}\"")(
+      "overrides", tools::Optional("FILE"),
+      "a second parameter yaml over --params (sim.launch's localizer_overrides), e.g. "
+      "cfg/race.yaml")("set", tools::Text("", "YAML"),
+                       "parameter overrides, e.g. \"{motion_model: slip}\"")(
       "particles", tools::Int(4000), "particles")("speeds", tools::Text("2,5,8", "LIST"),
                                                   "[m/s] speed caps of the profile")(
       "slip", tools::Text("none,moderate,heavy", "LIST"), "slip conditions")(

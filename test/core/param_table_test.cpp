@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 
 #include "racecar_mcl/core/localizer_options.h"
 
@@ -113,6 +115,32 @@ TEST(ParamTable, ValuesRoundTripThroughFormatValueAndYaml) {
   for (size_t k = 0; k < back.size(); ++k) {
     EXPECT_EQ(back[k].second, defaults[k].second) << back[k].first;
   }
+}
+
+// Four layers, each over the one before: file, overrides file, command line, --set.
+TEST(LoadLocalizerOptions, LayersTheOverridesFileBetweenTheFileAndTheCommandLine) {
+  const std::string dir = ::testing::TempDir();
+  const std::string base = dir + "/layers_base.yaml", over = dir + "/layers_over.yaml";
+  {
+    std::FILE* f = std::fopen(base.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("alpha1: 0.3\nalpha2: 0.3\nalpha3: 0.3\nalpha4: 0.3\n", f);
+    std::fclose(f);
+    f = std::fopen(over.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("alpha2: 0.2\nalpha3: 0.2\nalpha4: 0.2\n", f);
+    std::fclose(f);
+  }
+  LocalizerOptions o;
+  LoadLocalizerOptions(base, over, "{alpha3: 0.1, alpha4: 0.1}", "{alpha4: 0.05}", &o);
+  EXPECT_DOUBLE_EQ(o.motion.alpha1, 0.3);   // the file only
+  EXPECT_DOUBLE_EQ(o.motion.alpha2, 0.2);   // the overrides file over it
+  EXPECT_DOUBLE_EQ(o.motion.alpha3, 0.1);   // the command line over both
+  EXPECT_DOUBLE_EQ(o.motion.alpha4, 0.05);  // --set over everything
+  LocalizerOptions no_overrides;
+  LoadLocalizerOptions(base, "", "", "", &no_overrides);
+  EXPECT_DOUBLE_EQ(no_overrides.motion.alpha2, 0.3);
+  EXPECT_THROW(LoadLocalizerOptions(base, dir + "/absent.yaml", "", "", &o), std::runtime_error);
 }
 
 TEST(UnknownParams, NamesWhatNoTableHas) {

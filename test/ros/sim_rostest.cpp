@@ -4,7 +4,8 @@
 // condition): the localizer converges from the simulator's offset initial pose and tracks the
 // car; the evaluator's PoseError agrees with the error recomputed here from the ground truth
 // and the published estimates. Private parameters: ~duration [s of sim time to watch after the
-// initial pose], ~p95_limit [m], ~converge_limit [s].
+// initial pose], ~p95_limit [m], ~converge_limit [s], ~max_limit [m] (0: unchecked).
+// sim_racing.test runs it at 8 m/s on a race track, with the sweeping lidar and wheel slip.
 //
 // SimDeterminism.* (sim_determinism.test: simulators in namespaces a, b (same seed) and c
 // (another seed)): a and b publish identical ground truth, odometry and scans, message by
@@ -55,6 +56,8 @@ TEST(SimLocalize, ConvergesAndTracks) {
   const double duration = pnh.param("duration", 20.0);
   const double p95_limit = pnh.param("p95_limit", 0.15);
   const double converge_limit = pnh.param("converge_limit", 1.0);
+  // [m] the largest error after convergence (racing: "never lost"); <= 0: not checked.
+  const double max_limit = pnh.param("max_limit", 0.0);
 
   std::mutex mutex;
   std::vector<ErrorSample> errors;
@@ -148,6 +151,9 @@ TEST(SimLocalize, ConvergesAndTracks) {
   RecordProperty("p95_xy_mm", static_cast<int>(std::lround(p95 * 1000)));
   EXPECT_LE(converge_s, converge_limit);
   EXPECT_LT(p95, p95_limit);
+  if (max_limit > 0.0) {
+    EXPECT_LE(max_xy, max_limit);
+  }
 }
 
 /// The first `n` messages of one simulator's outputs.

@@ -69,6 +69,11 @@ void LoadLocalizerOptions(const ParamSource& params, LocalizerOptions* options);
 /// LoadLocalizerOptions, and std::runtime_error for yaml that cannot be read.
 void LoadLocalizerOptions(const std::string& file, const std::string& command_line,
                           const std::string& overrides, LocalizerOptions* options);
+/// The same with a second file over the first (`file_overrides`, empty: none), as the launch
+/// files' `localizer_overrides` is over `localizer_params`, under the command line and --set.
+void LoadLocalizerOptions(const std::string& file, const std::string& file_overrides,
+                          const std::string& command_line, const std::string& overrides,
+                          LocalizerOptions* options);
 
 /// BuildMapBundle with the localizer's options for the map, the sensor model and the range.
 std::shared_ptr<const MapBundle> BuildMapBundle(std::shared_ptr<const OccupancyGrid> grid,
