@@ -85,14 +85,21 @@ bench-global: build
 	@$(SETUP) && rosrun racecar_mcl global_bench --map $(abspath maps/basement.yaml) \
 	  --params $(abspath cfg/sim.yaml) --out $(abspath $(BENCH_OUT))/global_localization.json
 
-# The localizer at racing speed (racing_bench, ROS-free): speed caps 2, 5, 8 m/s x slip none,
-# moderate, heavy on maps/raceway, deskew on and off on the same data, seed 1, 15 s per run;
-# RACING_ARGS="--seeds 1,2,3 --seconds 60" for the full matrix (docs/benchmarks.md).
+# The localizer at racing speed (racing_bench, ROS-free), cfg/race.yaml over cfg/sim.yaml: speed
+# caps 2, 5, 8 m/s x slip none, moderate, heavy x seeds 1-3, 30 s each (two laps at 8 m/s), deskew
+# on and off on the same data, on maps/raceway and maps/switchback; JSON lines in
+# BENCH_OUT/racing_<track>.jsonl. RACING_SEEDS, RACING_SECONDS change those; RACING_ARGS adds
+# other racing_bench flags (e.g. "--speeds 8 --slip moderate").
+RACING_SEEDS ?= 1,2,3
+RACING_SECONDS ?= 30
 RACING_ARGS ?=
 bench-racing: build
 	@mkdir -p $(BENCH_OUT)
-	@$(SETUP) && rosrun racecar_mcl racing_bench --map $(abspath maps/raceway.yaml) \
-	  --params $(abspath cfg/sim.yaml) --out $(abspath $(BENCH_OUT))/racing.jsonl $(RACING_ARGS)
+	@$(SETUP) && for track in raceway switchback; do \
+	  rosrun racecar_mcl racing_bench --map $(abspath maps)/$$track.yaml \
+	    --params $(abspath cfg/sim.yaml) --overrides $(abspath cfg/race.yaml) --seeds $(RACING_SEEDS) \
+	    --seconds $(RACING_SECONDS) --out $(abspath $(BENCH_OUT))/racing_$$track.jsonl $(RACING_ARGS) || exit 1; \
+	done
 
 # Accuracy on recorded data replayed with mcl_replay: simulation scenarios and, with
 # ../shared/data, the CARMEN logs (Intel, Seattle, CSAIL, Freiburg 101; cfg/carmen.yaml, seeds

@@ -41,6 +41,8 @@ class StatisticsTest(ReportTestCase):
         self.assertAlmostEqual(s["p95_abs_yaw_rad"], percentile_linear(yaw, 95), delta=TOL_RAD)
         self.assertAlmostEqual(s["mean_abs_cross_track_m"], sum(cross) / len(cross),
                                delta=TOL_M)
+        self.assertAlmostEqual(s["p95_abs_cross_track_m"], percentile_linear(cross, 95),
+                               delta=TOL_M)
         self.assertLess(s["max_xy_m"], 0.1)  # the 0.5 m errors before 2 s are excluded
         self.assertEqual(s["updates"], 101)
         self.assertAlmostEqual(s["duration_s"], 10.0)

@@ -168,8 +168,8 @@ def error_stats(data, since):
         since: a time, or None for all rows.
 
     Returns:
-        A dict with rmse_xy_m, p95_xy_m, max_xy_m, mean_abs_yaw_rad, p95_abs_yaw_rad and
-        mean_abs_cross_track_m (each None without finite data).
+        A dict with rmse_xy_m, p95_xy_m, max_xy_m, mean_abs_yaw_rad, p95_abs_yaw_rad,
+        mean_abs_cross_track_m and p95_abs_cross_track_m (each None without finite data).
     """
     rows = data["t"] >= since if since is not None else np.ones(len(data["t"]), dtype=bool)
     xy, yaw = data["err_xy"][rows], np.abs(data["err_theta"][rows])
@@ -180,6 +180,7 @@ def error_stats(data, since):
         "mean_abs_yaw_rad": stat(yaw, np.mean, 5),
         "p95_abs_yaw_rad": stat(yaw, p95, 5),
         "mean_abs_cross_track_m": stat(np.abs(data["cross_track"][rows]), np.mean, 4),
+        "p95_abs_cross_track_m": stat(np.abs(data["cross_track"][rows]), p95, 4),
     }
 
 
