@@ -237,7 +237,8 @@ if(CATKIN_ENABLE_TESTING)
   # --- end of simulator tests -----------------------------------------------------------------
   # --- Python tests (test/python/, one per module of python/racecar_mcl) -----------------------
   set(PYTHON_TESTS se2 mapfile bagio timeaxis carmen carmen_faults cmu importers_fuzz mapping
-    beesoft overlay report_metrics report_io report_cli testmaps tools_cli accuracy_table)
+    beesoft overlay report_metrics report_io report_cli testmaps tools_cli accuracy_table
+    racing_table)
   foreach(name ${PYTHON_TESTS})
     add_test(NAME scripts.${name}
       COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/test/python/${name}_test.py)

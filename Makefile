@@ -88,7 +88,8 @@ bench-global: build
 # The localizer at racing speed (racing_bench, ROS-free), cfg/race.yaml over cfg/sim.yaml: speed
 # caps 2, 5, 8 m/s x slip none, moderate, heavy x seeds 1-3, 30 s each (two laps at 8 m/s), deskew
 # on and off on the same data, on maps/raceway and maps/switchback; JSON lines in
-# BENCH_OUT/racing_<track>.jsonl. RACING_SEEDS, RACING_SECONDS change those; RACING_ARGS adds
+# BENCH_OUT/racing_<track>.jsonl, then the table over the seeds (scripts/racing_table.py).
+# RACING_SEEDS, RACING_SECONDS change those; RACING_ARGS adds
 # other racing_bench flags (e.g. "--speeds 8 --slip moderate").
 RACING_SEEDS ?= 1,2,3
 RACING_SECONDS ?= 30
@@ -100,6 +101,8 @@ bench-racing: build
 	    --params $(abspath cfg/sim.yaml) --overrides $(abspath cfg/race.yaml) --seeds $(RACING_SEEDS) \
 	    --seconds $(RACING_SECONDS) --out $(abspath $(BENCH_OUT))/racing_$$track.jsonl $(RACING_ARGS) || exit 1; \
 	done
+	@python3 scripts/racing_table.py $(BENCH_OUT)/racing_raceway.jsonl \
+	  $(BENCH_OUT)/racing_switchback.jsonl
 
 # Accuracy on recorded data replayed with mcl_replay: simulation scenarios and, with
 # ../shared/data, the CARMEN logs (Intel, Seattle, CSAIL, Freiburg 101; cfg/carmen.yaml, seeds

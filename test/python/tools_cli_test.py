@@ -51,7 +51,7 @@ class ToolsCliTest(TempDirTest):
         """--help: usage, exit 0, for every tool (in-process through the script's own import of
         its main) and, as `python3 scripts/NAME.py --help` from outside the checkout, for one
         tool of each kind (importer, report, map generator)."""
-        self.assertEqual(len(TOOLS), 11)  # the eleven Python tools of scripts/
+        self.assertEqual(len(TOOLS), 12)  # the twelve Python tools of scripts/
         for module, name in load_tools():
             code, out = run_main(module.main, ["--help"])
             self.assertEqual(code, 0, name)
