@@ -29,3 +29,13 @@ z_short: 0.067346
 z_max: 0.011260
 z_rand: 0.122408
 sigma_hit: 0.098849          # [m]
+
+# --- Motion model ---
+# The odometry model at its defaults (alpha1-4 0.2). For the `slip` model (cfg/race.yaml over
+# this file) its spread per step as the odometry model's: sqrt(0.2) = 0.45 along the step per
+# metre, on the heading per radian of turn and per metre. With the slip model's own defaults
+# (made for the simulator's cleaner odometry) the MIT RACECAR bag's replay (seed 1, deskew on)
+# loses the scan (agreement 0.69 instead of the odometry model's 0.815); with these, 0.815.
+slip_trans: 0.45             # [m/m]
+slip_rot: 0.45               # [rad/rad]
+slip_rot_per_m: 0.45         # [rad/m]

@@ -7,6 +7,8 @@
 # --- Motion model ---
 # The `slip` model's noise grows with the step's length, turn and the longitudinal and lateral
 # acceleration (wheelspin, lock-up, sliding out of a corner), where the odometry model's grows
-# with the step alone. Its defaults (slip_trans, slip_lat, slip_rot, ...) are used as they are:
-# docs/benchmarks.md "Racing speed" has the figures that chose this model.
+# with the step alone. Its base spread is the platform's: cfg/sim.yaml keeps the model's
+# defaults (the simulator's odometry), cfg/car.yaml sets the MIT RACECAR's (slip_trans, slip_rot,
+# slip_rot_per_m). docs/benchmarks.md "Racing speed" has the figures that chose this model.
+# mcl_replay: --params cfg/car.yaml --set "{motion_model: slip}".
 motion_model: slip
