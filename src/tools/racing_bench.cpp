@@ -242,7 +242,7 @@ int Bench(const tools::CommandLine& cli) {
           j.Add("mean_abs_yaw_deg", yaw).Add("scans_beyond_1m", int64_t{lost});
           j.Add("scans", e.scans).Add("deskewed", e.deskewed).Add("update_ms_mean", ms);
           j.Add("cpu", bench::CpuName());
-          if (out) out << j.str() << "\n";
+          if (out) out << j.str() << std::endl;  // each run as soon as it is done
           if (setup.trace) {
             char name[128];
             std::snprintf(name, sizeof(name), "/%s_%g_%s_%d_deskew_%s.csv", MapStem(map).c_str(),
