@@ -84,6 +84,7 @@ add_library(racecar_mcl_core
   src/core/estimation.cpp
   src/core/particle_filter.cpp
   src/core/map_bundle.cpp
+  src/core/map_bundle_build.cpp
   src/core/update_policy.cpp
   src/core/recovery.cpp
   src/core/localizer_options.cpp
@@ -197,6 +198,7 @@ if(CATKIN_ENABLE_TESTING)
     project_maps
     raycaster
     tiled_lut
+    map_bundle_build
     raycaster_batch
     resampling
     estimation

@@ -22,9 +22,15 @@ RaycasterOptions CasterOptions(const MapBundleOptions& o, double max_range) {
 const ParamTable<MapBundleOptions>& MapBundleParams() {
   using O = MapBundleOptions;
   static const ParamTable<O> table = [] {
-    ParamTable<O> t("Raycasting", {param::Text("raycaster", &O::raycaster, RaycasterMethods(),
-                                               "the raycasting method (lut falls back to "
-                                               "tiled_lut above lut_max_memory_mb)")});
+    ParamTable<O> t(
+        "Raycasting",
+        {param::Text("raycaster", &O::raycaster, RaycasterMethods(),
+                     "the raycasting method (lut falls back to "
+                     "tiled_lut above lut_max_memory_mb)"),
+         param::Text("interim_raycaster", &O::interim_raycaster, {"cddt", "ray_marching", "none"},
+                     "serves while a raycaster slow to build (lut, pcddt) is "
+                     "built on the map, swapped for it between two updates "
+                     "when ready; none: no scan is served until it is")});
     return t.Include(&O::caster, RaycasterParams());
   }();
   return table;
@@ -66,6 +72,29 @@ bool RaycasterServes(const MapBundle& bundle, const MapBundleOptions& options,
   return SameRaycaster(bundle.options, bundle.caster->options().max_range, want, max_range);
 }
 
+std::string ChooseRaycaster(const OccupancyGrid& grid, const MapBundleOptions& options,
+                            const SensorModelOptions& sensor, double max_range, std::string* note) {
+  const RaycasterOptions ro = CasterOptions(options, max_range);
+  const std::string method = RaycasterFor(options, sensor);
+  std::ostringstream why;
+  if (method != options.raycaster) {
+    why << "sensor model " << sensor.model << " does not raycast: " << method << " instead of "
+        << options.raycaster << " (for the scan agreement and the fake scan)";
+  }
+  std::string chosen = method;
+  if (method == "lut") {
+    const double mb = LutRaycaster::TableBytes(grid, ro) / (1024.0 * 1024.0);
+    if (mb > ro.lut_max_memory_mb) {
+      why << "lut would need " << mb << " MiB > lut_max_memory_mb " << ro.lut_max_memory_mb
+          << ": using tiled_lut (" << TiledLutRaycaster::FixedBytes(grid, ro) / (1024.0 * 1024.0)
+          << " MiB + tiles up to lut_tile_cache_mb " << ro.lut_tile_cache_mb << " MiB)";
+      chosen = "tiled_lut";
+    }
+  }
+  if (note) *note = why.str();
+  return chosen;
+}
+
 std::shared_ptr<const MapBundle> BuildMapBundle(std::shared_ptr<const OccupancyGrid> grid,
                                                 const MapBundleOptions& options,
                                                 const SensorModelOptions& sensor, double max_range,
@@ -80,24 +109,8 @@ std::shared_ptr<const MapBundle> BuildMapBundle(std::shared_ptr<const OccupancyG
   bundle->sensor_options = sensor;
   bundle->max_range = max_range;
   const RaycasterOptions ro = CasterOptions(options, max_range);
-  std::string method = bundle->options.raycaster;
-  if (method != options.raycaster) {
-    bundle->note = "sensor model " + sensor.model + " does not raycast: " + method +
-                   " instead of " + options.raycaster +
-                   " (for the scan agreement and the fake scan)";
-  }
-  if (method == "lut") {
-    const double mb = LutRaycaster::TableBytes(*grid, ro) / (1024.0 * 1024.0);
-    if (mb > ro.lut_max_memory_mb) {
-      std::ostringstream note;
-      note << "lut would need " << mb << " MiB > lut_max_memory_mb " << ro.lut_max_memory_mb
-           << ": using tiled_lut (" << TiledLutRaycaster::FixedBytes(*grid, ro) / (1024.0 * 1024.0)
-           << " MiB + tiles up to lut_tile_cache_mb " << ro.lut_tile_cache_mb << " MiB)";
-      bundle->note = note.str();
-      method = "tiled_lut";
-    }
-  }
-  bundle->caster = MakeRaycaster(method, grid, ro, pool);
+  bundle->method = ChooseRaycaster(*grid, options, sensor, max_range, &bundle->note);
+  bundle->caster = MakeRaycaster(bundle->method, grid, ro, pool);
   SensorModelContext context;
   context.options = sensor;
   context.max_range = max_range;

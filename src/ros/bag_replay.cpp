@@ -121,7 +121,33 @@ BagReplay::BagReplay(const core::LocalizerOptions& core, const RosSettings& ros,
   Guarded(options_.bag, "odometry, tf, reference and the scans' headers",
           [&] { ReadAndCheck(bag); });
   auto grid = std::make_shared<const core::OccupancyGrid>(core::LoadMap(ros_.map_file));
-  core_->SetMap(core::BuildMapBundle(grid, core_options_));
+  if (!options_.interim) {
+    const auto t0 = std::chrono::steady_clock::now();
+    core_->SetMap(core::BuildMapBundle(grid, core_options_));
+    swap_.full_build_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return;
+  }
+  build_ = std::make_unique<core::BackgroundMapBuild>(grid, core_options_.map, core_options_.sensor,
+                                                      core_options_.scan.max_range, true);
+  core_->SetMap(build_->WaitAndTake());  // the interim bundle, or the full one
+  const core::BackgroundMapBuild::Built first = build_->built().front();
+  if (core_->map()->interim) {
+    swap_.interim = first.method;
+    swap_.interim_build_s = first.seconds;
+  } else {
+    swap_.full_build_s = build_->built().back().seconds;
+  }
+}
+
+void BagReplay::TakeFinishedMap() {
+  if (!build_) return;
+  if (auto bundle = build_->Take()) {
+    core_->SetMap(bundle);  // between two scans, as a new map
+    swap_.full_build_s = build_->built().back().seconds;
+  }
+  if (build_->done() && !core_->map()->interim) build_.reset();
+  if (core_->map()->interim) ++swap_.scans_on_interim;
 }
 
 BagReplay::~BagReplay() = default;
@@ -342,6 +368,7 @@ void BagReplay::Feed(rosbag::Bag& bag, const std::function<void(long, long)>& pr
       }
       started = true;
     }
+    TakeFinishedMap();
     const ScanOutcome out = path.Process(*scan, core_.get());
     counters_.time_jumps += out.time_jump > 0.0;
     switch (out.status) {

@@ -58,7 +58,7 @@ Localizer::Localizer(ros::NodeHandle nh, ros::NodeHandle pnh)
     }
     worker_ = std::thread([this] { WorkerLoop(); });
     const core::LocalizerOptions& o = params_.options;
-    ROS_INFO("racecar_mcl: %d particles, %d beams, raycaster %s, tf %s, odometry from %s",
+    ROS_INFO("racecar_mcl: %d particles, %d beams, raycaster asked for %s, tf %s, odometry from %s",
              o.filter.particles, o.scan.max_beams, o.map.raycaster.c_str(),
              settings_.tf_mode == TfMode::kMapToOdom ? "map_to_odom" : "map_to_base",
              settings_.odom_source == OdomSource::kTf ? "tf" : "topic");

@@ -2,7 +2,7 @@
 
 #include <nav_msgs/OccupancyGrid.h>
 
-#include "racecar_mcl/core/map_bundle.h"
+#include "racecar_mcl/core/map_bundle_build.h"
 #include "racecar_mcl/core/map_loader.h"
 #include "racecar_mcl/core/thread_pool.h"
 #include "racecar_mcl/ros/conversions.h"
@@ -53,14 +53,21 @@ void LocalizerMapLoader::BuildAndHandOver(const std::shared_ptr<const core::Occu
                                           const std::string& source) {
   try {
     core::ThreadPool pool(2);
-    const ros::WallTime t0 = ros::WallTime::now();
-    auto bundle = core::BuildMapBundle(grid, options, &pool);
-    ROS_INFO("racecar_mcl: map from %s: %d x %d cells at %.3f m, %s built in %.2f s (%.0f MB)%s%s",
-             source.c_str(), grid->width(), grid->height(), grid->resolution(),
-             bundle->caster->name(), (ros::WallTime::now() - t0).toSec(),
-             bundle->caster->memory_bytes() / 1e6, bundle->note.empty() ? "" : "; ",
-             bundle->note.c_str());
-    mailbox_->PostMap(bundle);
+    // A raycaster slow to build (lut) is preceded by an interim one that serves meanwhile; the
+    // worker swaps each bundle in between two updates, as it does a new map.
+    core::BuildMapBundleStaged(
+        grid, options.map, options.sensor, options.scan.max_range, /*interim=*/true,
+        [&](std::shared_ptr<const core::MapBundle> bundle, double seconds) {
+          ROS_INFO(
+              "racecar_mcl: map from %s: %d x %d cells at %.3f m, %s built in %.2f s "
+              "(%.0f MB)%s%s%s",
+              source.c_str(), grid->width(), grid->height(), grid->resolution(),
+              bundle->method.c_str(), seconds, bundle->caster->memory_bytes() / 1e6,
+              bundle->note.empty() ? "" : "; ", bundle->note.c_str(),
+              bundle->interim ? "" : "; swapped in at the next update");
+          mailbox_->PostMap(bundle);
+        },
+        &pool);
   } catch (const std::exception& e) {
     ++counters_->maps_rejected;
     ROS_ERROR("racecar_mcl: cannot build the raycaster for the map from %s: %s", source.c_str(),

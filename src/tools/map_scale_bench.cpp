@@ -13,6 +13,7 @@
 #include "bench_util.h"
 #include "command_line.h"
 #include "racecar_mcl/core/localizer_core.h"
+#include "racecar_mcl/core/map_bundle_build.h"
 #include "racecar_mcl/core/map_loader.h"
 #include "racecar_mcl/core/tiled_lut.h"
 #include "racecar_mcl/sim/simulation.h"
@@ -52,11 +53,16 @@ int Bench(const tools::CommandLine& cli) {
           ", particles: " + std::to_string(particles) +
           ", max_particles: 0, max_beams: " + std::to_string(cli.Get<int>("beams")) + "}",
       cli.Get<std::string>("set"), &o);
-  // Start-up: the map file, then the raycaster and sensor model, then the first update.
+  // Start-up: the map file, then the raycaster and sensor model (the interim one first, as the
+  // node does, when the raycaster is slow to build), then the first update.
   auto grid = std::make_shared<const core::OccupancyGrid>(core::LoadMap(map));
   const double t_loaded = bench::Now();
-  const std::shared_ptr<const core::MapBundle> bundle = core::BuildMapBundle(grid, o);
+  core::BackgroundMapBuild build(grid, o.map, o.sensor, o.scan.max_range, /*interim=*/true);
+  std::shared_ptr<const core::MapBundle> bundle = build.WaitAndTake();
   const double t_built = bench::Now();
+  const std::string interim = bundle->interim ? bundle->method : "";
+  const double interim_build_s = interim.empty() ? std::nan("") : build.built().front().seconds;
+  double swap_s = std::nan("");  // from the start to the full raycaster's swap
 
   sim::SimulationOptions so;
   so.seed = 1;
@@ -68,6 +74,7 @@ int Bench(const tools::CommandLine& cli) {
                                  static_cast<float>(so.laser_mount.theta)};
   core::LocalizerCore core(o);
   core.SetMap(bundle);
+  if (bundle->interim) bundle = nullptr;  // the full one is still to come
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   cov.diagonal() << 0.04, 0.04, 0.01;
   std::string why;
@@ -75,14 +82,26 @@ int Bench(const tools::CommandLine& cli) {
   core.SetInitialPose(core::Pose2{start.x + 0.1, start.y - 0.1, start.theta + 0.05}, cov, &why);
   const double t_sim = bench::Now();  // the simulator's set-up is not the localizer's start-up
   double first_update_s = std::nan("");
-  std::vector<double> ms, ms_tiled;  // every update; those with no ray from tiled_lut's source
-  const auto* tiled = dynamic_cast<const core::TiledLutRaycaster*>(bundle->caster.get());
-  auto source_poses = [tiled] { return tiled ? tiled->stats().source_poses : 0; };
+  // Updates on the full raycaster; those with no ray from tiled_lut's source; on the interim.
+  std::vector<double> ms, ms_tiled, ms_interim;
+  const core::TiledLutRaycaster* tiled = nullptr;
+  auto source_poses = [&tiled] { return tiled ? tiled->stats().source_poses : 0; };
+  auto swap_in = [&](std::shared_ptr<const core::MapBundle> full) {
+    bundle = std::move(full);
+    core.SetMap(bundle);  // between two updates, as the node does
+    tiled = dynamic_cast<const core::TiledLutRaycaster*>(bundle->caster.get());
+    if (!interim.empty()) swap_s = bench::Now() - t_start;
+  };
+  if (bundle) swap_in(bundle);
   double worst_error = 0.0;
   int64_t updates = 0;
   while (sim.time() < seconds) {
     sim.Step();
     if (!sim.scan_due()) continue;
+    if (!bundle) {
+      if (auto full = build.Take()) swap_in(std::move(full));
+    }
+    const bool on_interim = !bundle;
     const int64_t source_before = source_poses();
     const double t0 = bench::Now();
     const core::UpdateResult r =
@@ -90,7 +109,7 @@ int Bench(const tools::CommandLine& cli) {
     const double t1 = bench::Now();
     if (!Updated(r)) continue;
     if (updates++ == 0) first_update_s = t1 - t0;
-    ms.push_back((t1 - t0) * 1e3);
+    (on_interim ? ms_interim : ms).push_back((t1 - t0) * 1e3);
     if (source_poses() == source_before) ms_tiled.push_back((t1 - t0) * 1e3);
     const core::Pose2& e = core.estimate().mean;
     if (sim.time() > 2.0)
@@ -99,6 +118,7 @@ int Bench(const tools::CommandLine& cli) {
   const double startup_s = (t_built - t_start) + first_update_s;
   (void)t_sim;
   const double rss_tracking = StatusMiB("VmHWM");
+  if (!bundle) swap_in(build.WaitDoneAndTake());  // tracking ended on the interim one
 
   // Global localization: a second core on the same bundle (a running node's service call).
   double global_start_s = std::nan(""), global_correction_s = std::nan("");
@@ -133,8 +153,15 @@ int Bench(const tools::CommandLine& cli) {
             std::to_string(bench::Quantile(ms_tiled, 0.5)) + " ms;";
   }
   const double p50 = bench::Quantile(ms, 0.5), p99 = bench::Quantile(ms, 0.99);
+  std::string interim_text;
+  if (!interim.empty()) {
+    interim_text = " interim " + interim + " built in " + std::to_string(interim_build_s) +
+                   " s served " + std::to_string(ms_interim.size()) + " updates (p50 " +
+                   std::to_string(bench::Quantile(ms_interim, 0.5)) + " ms), swapped for " +
+                   bundle->method + " " + std::to_string(swap_s) + " s after the start;";
+  }
   std::printf(
-      "map %s: %d x %d cells (%.1f M); raycaster %s (%s) holding %.1f MiB;%s\n"
+      "map %s: %d x %d cells (%.1f M); raycaster %s (%s) holding %.1f MiB;%s%s\n"
       "start-up %.2f s (load %.2f s, raycaster and model %.2f s, first update %.1f ms); "
       "%lld updates of %d particles x %d beams on %d thread(s): p50 %.3f ms, p99 %.3f ms, "
       "worst error after 2 s %.2f m (%lld collisions); peak RSS %.0f MiB (tracking %.0f MiB); "
@@ -142,11 +169,11 @@ int Bench(const tools::CommandLine& cli) {
       "particles: cloud drawn %.2f s, first correction %.2f s after the call\n",
       map_name.c_str(), grid->width(), grid->height(), grid->cell_count() / 1e6,
       bundle->caster->name(), bundle->note.empty() ? "asked for" : bundle->note.c_str(),
-      bundle->caster->memory_bytes() / (1024.0 * 1024.0), tiles.c_str(), startup_s,
-      t_loaded - t_start, t_built - t_loaded, first_update_s * 1e3, static_cast<long long>(updates),
-      particles, o.scan.max_beams, o.filter.threads, p50, p99, worst_error,
-      static_cast<long long>(sim.collisions()), rss_peak, rss_tracking, global_particles,
-      global_start_s, global_correction_s);
+      bundle->caster->memory_bytes() / (1024.0 * 1024.0), tiles.c_str(), interim_text.c_str(),
+      startup_s, t_loaded - t_start, t_built - t_loaded, first_update_s * 1e3,
+      static_cast<long long>(updates), particles, o.scan.max_beams, o.filter.threads, p50, p99,
+      worst_error, static_cast<long long>(sim.collisions()), rss_peak, rss_tracking,
+      global_particles, global_start_s, global_correction_s);
   bench::JsonLine j;
   j.Add("tool", "map_scale_bench").Add("map", map_name).Add("cpu", bench::CpuName());
   j.Add("cells", grid->cell_count()).Add("raycaster", bundle->caster->name());
@@ -156,6 +183,11 @@ int Bench(const tools::CommandLine& cli) {
   j.Add("load_s", t_loaded - t_start).Add("build_s", t_built - t_loaded);
   j.Add("first_update_ms", first_update_s * 1e3).Add("startup_s", startup_s);
   j.Add("updates", updates).Add("update_ms_p50", p50).Add("update_ms_p99", p99);
+  j.Add("interim_raycaster", interim).Add("interim_build_s", interim_build_s);
+  j.Add("updates_on_interim", static_cast<int64_t>(ms_interim.size()));
+  j.Add("update_ms_p50_interim",
+        ms_interim.empty() ? std::nan("") : bench::Quantile(ms_interim, 0.5));
+  j.Add("swap_s", swap_s);
   if (tiled) {
     j.Add("tiles_built", tiled->stats().built).Add("tiles_evicted", tiled->stats().evicted);
     j.Add("source_poses", tiled->stats().source_poses);
@@ -186,7 +218,10 @@ int main(int argc, char** argv) {
       "       [--seconds S] [--global-particles N] [--global-threads N] [--set YAML]",
       "Tracking: the simulator drives --seconds of sim time along <map>.route.yaml (gaussian\n"
       "odometry noise, seed 1), the filter starts 0.14 m off the truth with --particles fixed.\n"
-      "start-up = map load + raycaster and sensor model build + the first update.\n"
+      "start-up = map load + raycaster and sensor model build + the first update; when the\n"
+      "raycaster is slow to build (lut on more than 1 M cells) an interim_raycaster serves\n"
+      "first, as in the node, and the update figures are those on the full raycaster\n"
+      "(interim_raycaster none: wait for it).\n"
       "Global: a second core on the same map bundle, adaptive up to --global-particles; the\n"
       "times from the call (SetGlobal) to the end of the first update (the cloud drawn) and\n"
       "of the second (the first correction). RSS is the process's peak (VmHWM).");

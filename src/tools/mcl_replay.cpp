@@ -122,6 +122,7 @@ int Run(const tools::CommandLine& cli) {
   if (cli.Given("laser-pose")) o.laser_pose = ParsePose(cli, "laser-pose");
   o.min_processed = cli.Get<double>("min-processed");
   o.odom_path = !cli.Switch("no-odom-path");
+  o.interim = cli.Switch("interim");
   if (!(o.min_processed >= 0.0 && o.min_processed <= 1.0)) {
     throw tools::UsageError("--min-processed must be in [0, 1]");
   }
@@ -170,7 +171,11 @@ int Run(const tools::CommandLine& cli) {
       .Add("bag", o.bag)
       .Add("particles", core.filter.particles)
       .Add("beams", core.scan.max_beams)
-      .Add("raycaster", core.map.raycaster)
+      .Add("raycaster", replay->core().map()->method)  // as built: tiled_lut after lut's fallback
+      .Add("raycaster_note", replay->core().map()->note)
+      .Add("interim_raycaster", replay->swap().interim)
+      .Add("interim_scans", int64_t{replay->swap().scans_on_interim})
+      .Add("raycaster_build_s", replay->swap().full_build_s)
       .Add("scans", int64_t{c.scans})
       .Add("processed", int64_t{c.processed})
       .Add("corrections", int64_t{c.corrections});
@@ -183,6 +188,18 @@ int Run(const tools::CommandLine& cli) {
       .Add("final_particles", static_cast<int64_t>(replay->core().filter().size()))
       .Add("wall_s", c.wall_s)
       .Add("scans_per_s", rate);
+  std::printf("mcl_replay: raycaster %s%s%s\n", replay->core().map()->method.c_str(),
+              replay->core().map()->note.empty() ? "" : ": ", replay->core().map()->note.c_str());
+  if (!replay->swap().interim.empty()) {
+    const ros_bridge::ReplaySwap& w = replay->swap();
+    std::printf("mcl_replay: interim %s (built in %.2f s) served the first %ld scans; %s\n",
+                w.interim.c_str(), w.interim_build_s, w.scans_on_interim,
+                std::isfinite(w.full_build_s)
+                    ? ("the full raycaster, built in " + std::to_string(w.full_build_s) +
+                       " s beside the replay, the rest")
+                          .c_str()
+                    : "the replay ended before the full raycaster was built");
+  }
   std::printf(
       "mcl_replay: %ld scans in %.2f s (%.0f scans/s): %ld estimates (%ld corrections); "
       "dropped: %s; %ld odometry messages refused\n",
@@ -267,7 +284,7 @@ int main(int argc, char** argv) {
       "       [--scan-topic T] [--odom-topic T] [--odom-source tf|topic]\n"
       "       [--initial-pose X,Y,THETA | --global] [--reference TOPIC|FILE.tum]\n"
       "       [--laser-pose X,Y,YAW] [--out DIR] [--agree-fraction F] [--agree-hold S]\n"
-      "       [--min-processed F] [--no-odom-path] [--quiet]",
+      "       [--min-processed F] [--no-odom-path] [--interim] [--quiet]",
       "The parameters are the node's (cfg/*.yaml, read with the node's loader); --set overrides\n"
       "them, --map sets map_file. Without --initial-pose / --global the first reference pose\n"
       "starts the filter (with the file's initial_cov_*).\n"
@@ -327,6 +344,10 @@ int main(int argc, char** argv) {
       "no-odom-path", tools::po::bool_switch(),
       "give the filter only the odometry at each scan, not the messages between two scans "
       "(odometry jumps are then judged on the whole step between scans)")(
+      "interim", tools::po::bool_switch(),
+      "serve with interim_raycaster while a raycaster slow to build (lut on a map of more than "
+      "1 M cells) is built beside the replay, swapped in when ready, as the node starts; the "
+      "run then depends on the machine's speed. Default: wait for the full build (reproducible)")(
       "quiet", tools::po::bool_switch(), "no progress bar");
   return tools::Main(&cli, racecar_mcl::Run, argc, argv);
 }

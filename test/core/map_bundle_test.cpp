@@ -34,6 +34,18 @@ TEST(BuildMapBundle, FallsBackToTiledLutWhenTheLutWouldNotFit) {
   EXPECT_STREQ(bundle->caster->name(), "tiled_lut");
   EXPECT_NE(bundle->note.find("tiled_lut"), std::string::npos);
   EXPECT_EQ(bundle->options.raycaster, "lut");  // what was asked for
+  EXPECT_EQ(bundle->method, "tiled_lut");       // what was built, for logs and summaries
+  std::string note;
+  EXPECT_EQ(ChooseRaycaster(*grid, o, SensorModelOptions{}, 10.0, &note), "tiled_lut");
+  EXPECT_EQ(note, bundle->note);
+  o.caster.lut_max_memory_mb = 1024.0;
+  EXPECT_EQ(ChooseRaycaster(*grid, o, SensorModelOptions{}, 10.0, &note), "lut");
+  EXPECT_EQ(note, "");
+  EXPECT_EQ(BuildMapBundle(grid, o, SensorModelOptions{}, 10.0)->method, "lut");
+  SensorModelOptions field;
+  field.model = "likelihood_field";  // does not raycast: ray_marching, said so
+  EXPECT_EQ(ChooseRaycaster(*grid, o, field, 10.0, &note), "ray_marching");
+  EXPECT_NE(note.find("does not raycast"), std::string::npos);
 }
 
 TEST(WithSensorModel, SharesTheRaycasterAndRebuildsOnlyWhatChanged) {

@@ -98,6 +98,8 @@ class ReplayTest(unittest.TestCase):
         json_line = [l for l in self.stdout.splitlines() if l.startswith("{")][-1]
         record = json.loads(json_line)
         self.assertEqual(record["scans"], 601)
+        self.assertEqual(record["raycaster"], "lut")
+        self.assertEqual(record["raycaster_note"], "")
         self.assertEqual(record["stamps_out_of_order"], 0)
         self.assertGreater(record["scans_per_s"], 0)
 
@@ -114,6 +116,20 @@ class ReplayTest(unittest.TestCase):
             metrics = json.load(f)
         self.assertEqual(metrics["updates"], 601)
         self.assertLess(metrics["rmse_xy_m"], 0.05)  # two runs of the filter, not the same one
+
+    def test_the_json_names_the_raycaster_built_not_the_one_asked_for(self):
+        # lut's table of maps/small.yaml exceeds a 0.5 MiB cap: tiled_lut is built and named.
+        p = subprocess.run(
+            [TOOLS["mcl_replay"], "--bag", self.bag, "--map", os.path.join(ROOT, "maps/small.yaml"),
+             "--params", os.path.join(ROOT, "cfg/sim.yaml"), "--odom-source", "topic", "--out",
+             os.path.join(self.dir.name, "tiled"), "--set",
+             "{particles: 1000, threads: 1, lut_max_memory_mb: 0.5}", "--quiet"],
+            capture_output=True, text=True, timeout=120)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        record = json.loads([l for l in p.stdout.splitlines() if l.startswith("{")][-1])
+        self.assertEqual(record["raycaster"], "tiled_lut")
+        self.assertIn("lut_max_memory_mb 0.5", record["raycaster_note"])
+        self.assertIn("mcl_replay: raycaster tiled_lut: lut would need", p.stdout)
 
     def test_bad_arguments_fail_clearly(self):
         p = subprocess.run([TOOLS["mcl_replay"], "--bag", "/nonexistent.bag", "--map",

@@ -19,6 +19,10 @@ struct MapBundleOptions {
   /// exceed caster.lut_max_memory_mb), "tiled_lut", "pcddt", "cddt", "ray_marching" or
   /// "bresenham".
   std::string raycaster = "lut";
+  /// A method quick to build that serves while the raycaster is built when that takes seconds
+  /// (lut, pcddt; see InterimRaycaster, map_bundle_build.h): "cddt" (default), "ray_marching",
+  /// or "none" (wait for the full build). Does not change the raycaster finally used.
+  std::string interim_raycaster = "cddt";
   /// caster.max_range is not used: rays are cast to the localizer's range (ScanOptions).
   RaycasterOptions caster;
   /// Throws std::invalid_argument for an unknown method or bad raycaster options.
@@ -34,13 +38,27 @@ struct MapBundle {
   /// Built for `grid` and `caster` with `sensor_options` and `max_range`. Only the update
   /// thread (LocalizerCore) sets its observation and scores with it.
   std::shared_ptr<SensorModel> sensor;
-  /// What `caster` was built with: the method asked for (RaycasterFor: ray_marching for lut
+  /// What `caster` was built for: the method asked for (RaycasterFor: ray_marching for lut
   /// under a model that does not raycast), before lut's fallback to tiled_lut.
   MapBundleOptions options;
+  /// The method `caster` actually is (ChooseRaycaster: tiled_lut after lut's fallback); what
+  /// logs and summaries name.
+  std::string method;
+  /// Built with an interim method (`method`) to serve until the bundle of `options` is built
+  /// (BuildMapBundleStaged); `options` names what is coming, so reconfigurations judge by it.
+  bool interim = false;
   SensorModelOptions sensor_options;
   double max_range = 0.0;  ///< [m] of the raycaster and the sensor model
   std::string note;        ///< e.g. why lut fell back to tiled_lut
 };
+
+/// The method a bundle of `grid` for `options`, `sensor` and `max_range` [m] is built with:
+/// RaycasterFor, then lut's fallback to tiled_lut when its table would exceed
+/// caster.lut_max_memory_mb. `note`, optional, gets why it differs from options.raycaster
+/// (empty when it does not).
+std::string ChooseRaycaster(const OccupancyGrid& grid, const MapBundleOptions& options,
+                            const SensorModelOptions& sensor, double max_range,
+                            std::string* note = nullptr);
 
 /// Builds the raycaster and the sensor model for `grid` (may take seconds: call it away from
 /// the update thread; `pool`, optional, parallelises the tables). `max_range` [m] is the

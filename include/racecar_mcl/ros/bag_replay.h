@@ -12,6 +12,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -19,6 +20,7 @@
 #include <vector>
 
 #include "racecar_mcl/core/localizer_core.h"
+#include "racecar_mcl/core/map_bundle_build.h"
 #include "racecar_mcl/core/pose2.h"
 #include "racecar_mcl/ros/params.h"
 #include "racecar_mcl/sim/metrics.h"
@@ -50,6 +52,21 @@ struct ReplayOptions {
   /// Give the core the odometry messages between two scans (ScanInput::odom_path); false:
   /// only the odometry at each scan's stamp, as without an odometry topic.
   bool odom_path = true;
+  /// Serve with the interim raycaster (MapBundleOptions::interim_raycaster) while a slow one is
+  /// built on a thread beside the replay, swapped in between two scans when ready, as the node
+  /// starts. The run then depends on how fast the build is (not reproducible); false (the
+  /// default): wait for the full build before the first scan.
+  bool interim = false;
+};
+
+/// The raycaster's build and, with ReplayOptions::interim, which one served when (summaries).
+struct ReplaySwap {
+  std::string interim;  ///< the interim method; empty when none served
+  double interim_build_s = 0.0;
+  /// [s] the full raycaster's build (and sensor model); NaN when the replay ended before it was
+  /// ready.
+  double full_build_s = std::numeric_limits<double>::quiet_NaN();
+  long scans_on_interim = 0;  ///< scans fed before the full raycaster was swapped in
 };
 
 /// One processed scan.
@@ -141,12 +158,15 @@ class BagReplay {
   const core::LocalizerCore& core() const { return *core_; }
   /// What the constructor's check found (processed: at most that many can be).
   const ReplayCounters& check() const { return check_; }
+  const ReplaySwap& swap() const { return swap_; }
 
  private:
   /// The bag's topics the replay reads.
   std::vector<std::string> Topics() const;
   /// Pass 1 and the check of the scans' headers (fills data_ and check_).
   void ReadAndCheck(rosbag::Bag& bag);
+  /// With options_.interim: swaps in a bundle the build finished, between two scans.
+  void TakeFinishedMap();
   /// Pass 2 (fills rows_ and counters_).
   void Feed(rosbag::Bag& bag, const std::function<void(long, long)>& progress);
   core::LocalizerOptions core_options_;
@@ -156,6 +176,8 @@ class BagReplay {
   std::unique_ptr<BagData> data_;
   std::vector<ReplayRow> rows_;
   ReplayCounters counters_, check_;
+  std::unique_ptr<core::BackgroundMapBuild> build_;  ///< with options_.interim, until done
+  ReplaySwap swap_;
 };
 
 /// "2 stamps out of order, 0 rejected, ..." for every reason in `counters` a scan is dropped
