@@ -334,8 +334,9 @@ bool LocalizerCore::DrawGlobalCloud(UpdateResult* r) {
   // is then accounted for: no correction with it.
   global_proposal_pending_ = false;
   Rng rng = Rng::ForStream(options_.filter.seed, kGlobalDrawStream, ++draws_);
-  if (!sampler_.Sample(filter_->size(), options_.recovery.global_candidates, *map_->sensor,
-                       filter_->pool(), rng)) {
+  if (!sampler_.SamplePrefiltered(filter_->size(), options_.recovery.global_candidates,
+                                  *map_->sensor, observation_, options_.recovery.global_prefilter,
+                                  filter_->pool(), rng)) {
     return false;
   }
   filter_->Replace(sampler_.poses());

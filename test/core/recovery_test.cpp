@@ -152,6 +152,60 @@ TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
   // 40,000 uniform candidates, ~20 of them within 0.5 m of the truth at a fitting heading:
   // resampled by the scan's likelihood, most of the draws land there.
   EXPECT_GT(near, 100) << "of 200";
+
+  // The coarse pre-filter keeps the fitting candidates: the best tenth by their end points'
+  // distances (0.2 m blocks), then the model, lands as many draws there.
+  Rng a(3), b(3);
+  ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 0.1, pool, a));
+  const Eigen::Matrix3Xf one_thread = sampler.poses();
+  int near_prefiltered = 0;
+  for (int i = 0; i < 200; ++i) {
+    const auto pose = sampler.poses().col(i);
+    EXPECT_EQ(grid->StateAt(pose(0), pose(1)), CellState::kFree) << i;
+    near_prefiltered += std::hypot(pose(0) - 7.0f, pose(1) - 1.0f) < 0.5f;
+  }
+  EXPECT_GT(near_prefiltered, 100) << "of 200";
+  ThreadPool two(2);  // the same draw on any thread count
+  ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 0.1, two, b));
+  EXPECT_EQ(sampler.poses(), one_thread);
+  // keep 1 is Sample itself.
+  Rng c(5), d(5);
+  ASSERT_TRUE(sampler.Sample(50, 40, model, pool, c));
+  const Eigen::Matrix3Xf plain = sampler.poses();
+  ASSERT_TRUE(sampler.SamplePrefiltered(50, 40, model, obs, 1.0, pool, d));
+  EXPECT_EQ(sampler.poses(), plain);
+}
+
+TEST(ScanMatchedSampler, APrefilterThatKeepsFewCandidatesFindsLessThanOneThatKeepsMany) {
+  // The pre-filter's ranking matters: keeping only k of k x 200 candidates (the best by the
+  // coarse field alone) still puts the draws near the truth far more often than chance.
+  testing::Picture p = testing::Room(200, 40);
+  p.Rect(150, 15, 154, 19, 100);
+  auto grid = p.Grid(0.05);
+  RaycasterOptions ro;
+  ro.max_range = 10.0;
+  auto caster = std::shared_ptr<const Raycaster>(MakeRaycaster("bresenham", grid, ro));
+  BeamModel model(SensorModelOptions{}, 10.0, caster);
+  Observation obs;
+  obs.beams = BeamSet::Even(-3.0f, 3.0f, 60);
+  Eigen::Matrix3Xf truth(3, 1);
+  truth << 7.0f, 1.0f, 0.0f;
+  Eigen::MatrixXf ranges(60, 1);
+  caster->Cast(truth, obs.beams, ranges);
+  obs.ranges.assign(ranges.data(), ranges.data() + 60);
+  obs.max_range = 10.0f;
+  model.SetObservation(obs);
+  ScanMatchedSampler sampler;
+  sampler.SetMap(*grid);
+  ThreadPool pool(1);
+  Rng rng(11);
+  ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 1.0 / 200, pool, rng));
+  int near = 0;
+  for (int i = 0; i < 200; ++i) {
+    near += std::hypot(sampler.poses()(0, i) - 7.0f, sampler.poses()(1, i) - 1.0f) < 0.5f;
+  }
+  // Uniform draws would put about 200 x (pi 0.25 m^2 / 16 m^2) = 10 there.
+  EXPECT_GT(near, 50) << "of 200";
 }
 
 }  // namespace

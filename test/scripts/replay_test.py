@@ -121,8 +121,8 @@ class ReplayTest(unittest.TestCase):
         # lut's table of maps/small.yaml exceeds a 0.5 MiB cap: tiled_lut is built and named.
         p = subprocess.run(
             [TOOLS["mcl_replay"], "--bag", self.bag, "--map", os.path.join(ROOT, "maps/small.yaml"),
-             "--params", os.path.join(ROOT, "cfg/sim.yaml"), "--odom-source", "topic", "--out",
-             os.path.join(self.dir.name, "tiled"), "--set",
+             "--params", os.path.join(ROOT, "cfg/sim.yaml"), "--odom-source", "topic",
+             "--reference", "/reference", "--out", os.path.join(self.dir.name, "tiled"), "--set",
              "{particles: 1000, threads: 1, lut_max_memory_mb: 0.5}", "--quiet"],
             capture_output=True, text=True, timeout=120)
         self.assertEqual(p.returncode, 0, p.stdout + p.stderr)

@@ -5,8 +5,10 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "racecar_mcl/core/distance_field.h"
 #include "racecar_mcl/core/occupancy_grid.h"
 #include "racecar_mcl/core/param_table.h"
 #include "racecar_mcl/core/random.h"
@@ -43,6 +45,11 @@ struct RecoveryOptions {
   /// A global initialisation draws its particles at the first scan from this many uniform
   /// candidates per particle, kept by that scan's likelihood; 0: a plain uniform cloud.
   int global_candidates = 10;  ///< in [0, 1000]
+  /// (0, 1]: a global start's candidates are first scored by how far their beam end points fall
+  /// from obstacles in a coarse distance field (cells of about 0.2 m: ~10 ns per beam where the
+  /// raycaster may take 0.3 us), and only this fraction of them, the best, by the sensor model;
+  /// 1: every candidate is scored by the sensor model (the cheaper pass is skipped).
+  double global_prefilter = 1.0;
   /// [s] of scan time after a global initialisation during which global_inject_fraction of the
   /// cloud is redrawn from scan-matched poses at every correction, keeping the right place
   /// alive while a wrong one explains the first scans as well. In scan time, not corrections:
@@ -122,12 +129,31 @@ class ScanMatchedSampler {
   /// without a map or free space, for k < 1, or when no candidate explains the scan.
   bool Sample(int64_t k, int candidates_per_pose, const SensorModel& model, ThreadPool& pool,
               Rng& rng);
+  /// Sample with a cheaper first pass when keep < 1: every candidate scored by the squared
+  /// distances (clamped at kPrefilterClamp) of `observation`'s beam end points (max-range
+  /// readings left out) to the nearest obstacle in a coarse distance field of the map (blocks of
+  /// about kPrefilterCell, built at the first use per map), the best max(k, keep x candidates)
+  /// then scored by `model` and drawn from as Sample does. keep 1: Sample.
+  bool SamplePrefiltered(int64_t k, int candidates_per_pose, const SensorModel& model,
+                         const Observation& observation, double keep, ThreadPool& pool, Rng& rng);
+  static constexpr double kPrefilterCell = 0.2;   ///< [m]
+  static constexpr double kPrefilterClamp = 0.5;  ///< [m]
   /// 3 x k: x, y [m], heading [rad] in the map frame.
   const Eigen::Matrix3Xf& poses() const { return picked_; }
 
  private:
+  /// Candidates uniform over the free space into candidates_ (c of them).
+  void DrawCandidates(int64_t c, Rng& rng);
+  /// Scores candidates_'s first c columns by `model` and draws k of them into picked_.
+  bool ScoreAndDraw(int64_t k, int64_t c, const SensorModel& model, ThreadPool& pool, Rng& rng);
+  /// The coarse field of SamplePrefiltered (built on first use).
+  const DistanceField& CoarseField();
   const OccupancyGrid* grid_ = nullptr;
   std::vector<int64_t> free_cells_;
+  std::unique_ptr<DistanceField> coarse_;
+  int coarse_factor_ = 1;  ///< map cells per coarse cell (along each axis)
+  Eigen::VectorXf cheap_;
+  std::vector<int64_t> order_;
   Eigen::Matrix3Xf candidates_, picked_;  // scratch (allocated at first use)
   Eigen::VectorXd loglik_, weights_, cumulative_;
   Eigen::VectorXi indices_;
