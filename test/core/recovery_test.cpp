@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include "racecar_mcl/core/beam_model.h"
@@ -116,24 +117,47 @@ TEST(RecoveryPolicy, InjectsForGlobalInjectDurationOfScanTimeAfterAGlobalStart) 
   }
 }
 
-TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
-  // A long corridor with a pillar near one end: a scan from beside the pillar fits only there.
-  testing::Picture p = testing::Room(200, 40);
-  p.Rect(150, 15, 154, 19, 100);
-  auto grid = p.Grid(0.05);
-  RaycasterOptions ro;
-  ro.max_range = 10.0;
-  auto caster = std::shared_ptr<const Raycaster>(MakeRaycaster("bresenham", grid, ro));
-  BeamModel model(SensorModelOptions{}, 10.0, caster);  // sigma_hit 0.2 m
+/// A long corridor with a pillar near one end and a scan from beside the pillar (at (7, 1),
+/// heading 0: 0.5 m before it, on its axis), which fits only there; the beam model holds it.
+struct PillarCorridor {
+  PillarCorridor() {
+    testing::Picture p = testing::Room(200, 40);
+    p.Rect(150, 15, 154, 19, 100);
+    grid = p.Grid(0.05);
+    RaycasterOptions ro;
+    ro.max_range = 10.0;
+    caster = std::shared_ptr<const Raycaster>(MakeRaycaster("bresenham", grid, ro));
+    model = std::make_unique<BeamModel>(SensorModelOptions{}, 10.0, caster);  // sigma_hit 0.2 m
+    obs.beams = BeamSet::Even(-3.0f, 3.0f, 60);
+    Eigen::Matrix3Xf truth(3, 1);
+    truth << 7.0f, 1.0f, 0.0f;
+    Eigen::MatrixXf ranges(60, 1);
+    caster->Cast(truth, obs.beams, ranges);
+    obs.ranges.assign(ranges.data(), ranges.data() + 60);
+    obs.max_range = 10.0f;
+    model->SetObservation(obs);
+  }
+  std::shared_ptr<const OccupancyGrid> grid;
+  std::shared_ptr<const Raycaster> caster;
+  std::unique_ptr<BeamModel> model;
   Observation obs;
-  obs.beams = BeamSet::Even(-3.0f, 3.0f, 60);
-  Eigen::Matrix3Xf truth(3, 1);
-  truth << 7.0f, 1.0f, 0.0f;  // 0.5 m before the pillar, on its axis
-  Eigen::MatrixXf ranges(60, 1);
-  caster->Cast(truth, obs.beams, ranges);
-  obs.ranges.assign(ranges.data(), ranges.data() + 60);
-  obs.max_range = 10.0f;
-  model.SetObservation(obs);
+
+  /// How many of `poses` lie within 0.5 m of the truth; every one must be in free space.
+  int NearTheTruth(const Eigen::Matrix3Xf& poses) const {
+    int near = 0;
+    for (int i = 0; i < poses.cols(); ++i) {
+      EXPECT_EQ(grid->StateAt(poses(0, i), poses(1, i)), CellState::kFree) << i;
+      near += std::hypot(poses(0, i) - 7.0f, poses(1, i) - 1.0f) < 0.5f;
+    }
+    return near;
+  }
+};
+
+TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
+  PillarCorridor scene;
+  const auto& grid = scene.grid;
+  const BeamModel& model = *scene.model;
+  const Observation& obs = scene.obs;
 
   ScanMatchedSampler sampler;
   ThreadPool pool(1);
@@ -143,12 +167,7 @@ TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
   EXPECT_FALSE(sampler.Sample(0, 5, model, pool, rng));
   ASSERT_TRUE(sampler.Sample(200, 200, model, pool, rng));
   ASSERT_EQ(sampler.poses().cols(), 200);
-  int near = 0;
-  for (int i = 0; i < 200; ++i) {
-    const auto pose = sampler.poses().col(i);
-    EXPECT_EQ(grid->StateAt(pose(0), pose(1)), CellState::kFree) << i;
-    near += std::hypot(pose(0) - 7.0f, pose(1) - 1.0f) < 0.5f;
-  }
+  const int near = scene.NearTheTruth(sampler.poses());
   // 40,000 uniform candidates, ~20 of them within 0.5 m of the truth at a fitting heading:
   // resampled by the scan's likelihood, most of the draws land there.
   EXPECT_GT(near, 100) << "of 200";
@@ -158,13 +177,7 @@ TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
   Rng a(3), b(3);
   ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 0.1, pool, a));
   const Eigen::Matrix3Xf one_thread = sampler.poses();
-  int near_prefiltered = 0;
-  for (int i = 0; i < 200; ++i) {
-    const auto pose = sampler.poses().col(i);
-    EXPECT_EQ(grid->StateAt(pose(0), pose(1)), CellState::kFree) << i;
-    near_prefiltered += std::hypot(pose(0) - 7.0f, pose(1) - 1.0f) < 0.5f;
-  }
-  EXPECT_GT(near_prefiltered, 100) << "of 200";
+  EXPECT_GT(scene.NearTheTruth(sampler.poses()), 100) << "of 200";
   ThreadPool two(2);  // the same draw on any thread count
   ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 0.1, two, b));
   EXPECT_EQ(sampler.poses(), one_thread);
@@ -176,35 +189,17 @@ TEST(ScanMatchedSampler, DrawsFreePosesWhereTheScanFits) {
   EXPECT_EQ(sampler.poses(), plain);
 }
 
-TEST(ScanMatchedSampler, APrefilterThatKeepsFewCandidatesFindsLessThanOneThatKeepsMany) {
+TEST(ScanMatchedSampler, ThePrefilterAloneRanksTheFittingCandidatesFirst) {
   // The pre-filter's ranking matters: keeping only k of k x 200 candidates (the best by the
   // coarse field alone) still puts the draws near the truth far more often than chance.
-  testing::Picture p = testing::Room(200, 40);
-  p.Rect(150, 15, 154, 19, 100);
-  auto grid = p.Grid(0.05);
-  RaycasterOptions ro;
-  ro.max_range = 10.0;
-  auto caster = std::shared_ptr<const Raycaster>(MakeRaycaster("bresenham", grid, ro));
-  BeamModel model(SensorModelOptions{}, 10.0, caster);
-  Observation obs;
-  obs.beams = BeamSet::Even(-3.0f, 3.0f, 60);
-  Eigen::Matrix3Xf truth(3, 1);
-  truth << 7.0f, 1.0f, 0.0f;
-  Eigen::MatrixXf ranges(60, 1);
-  caster->Cast(truth, obs.beams, ranges);
-  obs.ranges.assign(ranges.data(), ranges.data() + 60);
-  obs.max_range = 10.0f;
-  model.SetObservation(obs);
+  PillarCorridor scene;
   ScanMatchedSampler sampler;
-  sampler.SetMap(*grid);
+  sampler.SetMap(*scene.grid);
   ThreadPool pool(1);
   Rng rng(11);
-  ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, model, obs, 1.0 / 200, pool, rng));
-  int near = 0;
-  for (int i = 0; i < 200; ++i) {
-    near += std::hypot(sampler.poses()(0, i) - 7.0f, sampler.poses()(1, i) - 1.0f) < 0.5f;
-  }
-  // Uniform draws would put about 200 x (pi 0.25 m^2 / 16 m^2) = 10 there.
+  ASSERT_TRUE(sampler.SamplePrefiltered(200, 200, *scene.model, scene.obs, 1.0 / 200, pool, rng));
+  const int near = scene.NearTheTruth(sampler.poses());
+  // Uniform draws would put about 200 x (pi 0.25 m^2 / 19 m^2 of free space) = 8 there.
   EXPECT_GT(near, 50) << "of 200";
 }
 
