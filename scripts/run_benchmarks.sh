@@ -49,13 +49,15 @@ scale="$out/map_scale_bench.jsonl"
 for round in $(seq "$rounds"); do
   echo "== map_scale_bench round $round: campus"
   /usr/bin/time -v rosrun racecar_mcl map_scale_bench --map "$campus" --threads 1 --seconds 30 \
+    --params "$root/cfg/campus.yaml" \
     2> "$out/map_scale_time_campus_$round.txt" | tee -a "$out/map_scale_bench.txt" |
     grep '^{' >> "$scale"
   grep -E "Maximum resident|Elapsed" "$out/map_scale_time_campus_$round.txt" || true
   if [ -f "$shared/basement_fixed.map.yaml" ]; then
     echo "== map_scale_bench round $round: basement_fixed"
     rosrun racecar_mcl map_scale_bench --map "$shared/basement_fixed.map.yaml" \
-      --route "$root/cfg/routes/basement_fixed.route.yaml" --threads 1 --seconds 30 |
+      --route "$root/cfg/routes/basement_fixed.route.yaml" --params "$root/cfg/campus.yaml" \
+      --threads 1 --seconds 30 |
       tee -a "$out/map_scale_bench.txt" | grep '^{' >> "$scale"
   fi
 done

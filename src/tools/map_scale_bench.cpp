@@ -122,6 +122,7 @@ int Bench(const tools::CommandLine& cli) {
 
   // Global localization: a second core on the same bundle (a running node's service call).
   double global_start_s = std::nan(""), global_correction_s = std::nan("");
+  double global_error_m = std::nan("");  // [m] the estimate after the first correction
   if (global_particles > 0) {
     core::LocalizerOptions g = o;
     g.filter.max_particles = global_particles;
@@ -140,6 +141,10 @@ int Bench(const tools::CommandLine& cli) {
           global.ProcessScan({sim.scan_view(), mount, false, sim.odom_pose(), 100.0 + sim.time()});
       if (!Updated(r)) continue;
       (++done == 1 ? global_start_s : global_correction_s) = bench::Now() - t_call;
+      if (done == 2) {
+        const core::Pose2& e = global.estimate().mean;
+        global_error_m = std::hypot(e.x - sim.truth().x, e.y - sim.truth().y);
+      }
     }
   }
   const double rss_peak = StatusMiB("VmHWM");
@@ -166,14 +171,14 @@ int Bench(const tools::CommandLine& cli) {
       "%lld updates of %d particles x %d beams on %d thread(s): p50 %.3f ms, p99 %.3f ms, "
       "worst error after 2 s %.2f m (%lld collisions); peak RSS %.0f MiB (tracking %.0f MiB); "
       "global with %d "
-      "particles: cloud drawn %.2f s, first correction %.2f s after the call\n",
+      "particles: cloud drawn %.2f s, first correction %.2f s after the call, then %.2f m off\n",
       map_name.c_str(), grid->width(), grid->height(), grid->cell_count() / 1e6,
       bundle->caster->name(), bundle->note.empty() ? "asked for" : bundle->note.c_str(),
       bundle->caster->memory_bytes() / (1024.0 * 1024.0), tiles.c_str(), interim_text.c_str(),
       startup_s, t_loaded - t_start, t_built - t_loaded, first_update_s * 1e3,
       static_cast<long long>(updates), particles, o.scan.max_beams, o.filter.threads, p50, p99,
       worst_error, static_cast<long long>(sim.collisions()), rss_peak, rss_tracking,
-      global_particles, global_start_s, global_correction_s);
+      global_particles, global_start_s, global_correction_s, global_error_m);
   bench::JsonLine j;
   j.Add("tool", "map_scale_bench").Add("map", map_name).Add("cpu", bench::CpuName());
   j.Add("cells", grid->cell_count()).Add("raycaster", bundle->caster->name());
@@ -199,6 +204,7 @@ int Bench(const tools::CommandLine& cli) {
   j.Add("global_particles", global_particles).Add("global_threads", cli.Get<int>("global-threads"));
   j.Add("global_start_s", global_start_s);
   j.Add("global_first_correction_s", global_correction_s);
+  j.Add("global_error_m", global_error_m);
   std::printf("%s\n", j.str().c_str());
   return 0;
 }
@@ -224,7 +230,8 @@ int main(int argc, char** argv) {
       "(interim_raycaster none: wait for it).\n"
       "Global: a second core on the same map bundle, adaptive up to --global-particles; the\n"
       "times from the call (SetGlobal) to the end of the first update (the cloud drawn) and\n"
-      "of the second (the first correction). RSS is the process's peak (VmHWM).");
+      "of the second (the first correction), and how far the estimate is from the truth then.\n"
+      "RSS is the process's peak (VmHWM).");
   cli.flags()("map", tools::Text("maps/basement.yaml", "FILE"),
               "the map_server yaml; its route is <map>.route.yaml")(
       "params", tools::Text("", "FILE"),
