@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -192,6 +193,9 @@ int Bench(const tools::CommandLine& cli) {
     throw tools::UsageError(std::string("--odometry-noise: ") + e.what());
   }
   if (!(cli.Get<double>("seconds") > 0.0)) throw tools::UsageError("--seconds must be > 0");
+  if (cli.Given("trace") && !std::filesystem::is_directory(cli.Get<std::string>("trace"))) {
+    throw tools::UsageError("--trace: '" + cli.Get<std::string>("trace") + "' is not a directory");
+  }
   const std::string map = cli.Get<std::string>("map");
   Setup setup;
   core::LoadLocalizerOptions(cli.Get<std::string>("params"),

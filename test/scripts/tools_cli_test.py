@@ -30,8 +30,8 @@ FLAGS = {
     "sim_to_bag": ["map", "out", "route", "duration", "odometry-noise", "seed", "speed",
                    "repeated-scan-stamps", "backward-odometry", "slip", "race", "sweep"],
     "sim_bench": ["maps", "speed", "seconds", "rounds", "seed", "out"],
-    "racing_bench": ["map", "params", "set", "particles", "speeds", "slip", "seeds", "seconds",
-                     "odometry-noise", "out"],
+    "racing_bench": ["map", "params", "overrides", "set", "particles", "speeds", "slip", "seeds",
+                     "seconds", "odometry-noise", "out", "trace"],
     "mcl_calibrate": ["bag", "map", "poses", "params", "set", "scan-topic", "laser-pose",
                       "max-gap", "stamp-tolerance", "skip", "out", "min-beams", "min-scans",
                       "max-iterations"],
@@ -158,7 +158,8 @@ class CommandLineTest(unittest.TestCase):
         self.assertEqual(p.returncode, 2, p.stderr)
         self.assertIn("--slip", p.stderr)
         for args, flag in ((["--speeds", "2,fast"], "--speeds"), (["--slip", "icy"], "--slip"),
-                           (["--seeds", "1.5"], "--seeds"), (["--speeds", "12"], "--speeds")):
+                           (["--seeds", "1.5"], "--seeds"), (["--speeds", "12"], "--speeds"),
+                           (["--trace", "/nonexistent/dir"], "--trace")):
             p = run("racing_bench", *args)
             self.assertEqual(p.returncode, 2, p.stderr)
             self.assertIn(flag, p.stderr)
