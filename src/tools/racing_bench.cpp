@@ -280,8 +280,8 @@ int main(int argc, char** argv) {
       "scan after the initial pose at the truth), xtrk_p95 (95th percentile of |cross-track\n"
       "error|), max_m, yaw_deg (mean |heading error|), lost (scans farther than 1 m), ms/scan\n"
       "(mean ProcessScan wall time). The truth is base_link at each scan's stamp (its first\n"
-      "beam). sim::RacingOptions (docs/simulator.md); the full matrix of docs/benchmarks.md:\n"
-      "--seeds 1,2,3 --seconds 60.");
+      "beam). sim::RacingOptions (docs/simulator.md); make bench-racing runs both tracks with\n"
+      "--overrides cfg/race.yaml --seeds 1,2,3 --seconds 30 (docs/benchmarks.md).");
   cli.flags()("map", tools::Text("maps/raceway.yaml", "FILE"), "track map yaml with a route")(
       "params", tools::Text("cfg/sim.yaml", "FILE"), "localizer parameter yaml")(
       "overrides", tools::Optional("FILE"),
